@@ -1,0 +1,22 @@
+# All dependencies come from Debian 12 packages (see scripts/setup).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(TIFF REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+# OpenVDB ships its FindOpenVDB.cmake in a Debian-specific place
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB /usr/lib/cmake/OpenVDB /usr/share/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(VTK REQUIRED COMPONENTS
+  CommonCore CommonDataModel IOXML IOLegacy FiltersCore FiltersGeneral ImagingCore ImagingGeneral)
+if(GRAINLAB_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
