@@ -18,6 +18,7 @@ GlobalOptions& globals();
 
 /// Each register function adds its subcommands; the callback runs when the subcommand is chosen.
 void registerDemo(CLI::App& app);
+void registerIo(CLI::App& app);
 void registerImaging(CLI::App& app);
 void registerPacking(CLI::App& app);
 void registerDem(CLI::App& app);

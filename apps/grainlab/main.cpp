@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
 
   cli::registerDemo(app);
+  cli::registerIo(app);
   cli::registerImaging(app);
   cli::registerPacking(app);
   cli::registerDem(app);

@@ -1,0 +1,59 @@
+/// @file hdf5.h
+/// @brief HDF5 files (C API hidden): volumes, numeric tables and simulation histories, with string and
+/// number attributes for units and provenance. Files are written through a temporary + rename.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "grainlab/core/csv.h"
+#include "grainlab/core/volume.h"
+#include "grainlab/io/data_array.h"
+
+namespace grainlab::io {
+
+class H5File {
+ public:
+  enum class Mode { Read, Create };
+  /// Create: writes to a temporary file; close()/destructor without commit() discards it.
+  H5File(const std::string& path, Mode mode);
+  ~H5File();
+  H5File(const H5File&) = delete;
+  H5File& operator=(const H5File&) = delete;
+
+  /// Creates groups as needed ("/a/b/c").
+  void createGroup(const std::string& group);
+  bool exists(const std::string& objectPath) const;
+
+  template <typename T>
+  void writeVolume(const std::string& dataset, const Volume<T>& v);  ///< T: uint8, uint16, int32, float
+  /// Reads a 3-D dataset (any integer/float type converted to T) with its voxel_size/origin attributes.
+  template <typename T>
+  Volume<T> readVolume(const std::string& dataset, std::uint64_t maxBytes = kDefaultMaxVolumeBytes) const;
+
+  /// A table as a group with one 1-D dataset per column (column order kept in attribute "columns").
+  void writeTable(const std::string& group, const Table& t, const std::vector<std::string>& units = {});
+  Table readTable(const std::string& group) const;
+
+  void writeArray(const std::string& dataset, const std::vector<double>& values, const std::vector<std::size_t>& shape);
+  std::vector<double> readArray(const std::string& dataset, std::vector<std::size_t>* shape = nullptr) const;
+
+  void setAttribute(const std::string& objectPath, const std::string& key, const std::string& value);
+  void setAttribute(const std::string& objectPath, const std::string& key, double value);
+  std::string stringAttribute(const std::string& objectPath, const std::string& key) const;
+  double numberAttribute(const std::string& objectPath, const std::string& key) const;
+  bool hasAttribute(const std::string& objectPath, const std::string& key) const;
+
+  /// Writes grainlab version, command line, creation time and input hashes as root attributes.
+  void writeProvenance();
+  /// Finishes a Create-mode file: flush, close, rename into place.
+  void commit();
+  const std::string& path() const { return mPath; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> mImpl;
+  std::string mPath;
+};
+
+}  // namespace grainlab::io

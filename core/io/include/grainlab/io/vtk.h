@@ -1,0 +1,68 @@
+/// @file vtk.h
+/// @brief ParaView-ready VTK XML writers (VTK library): particles (.vtu), lines/networks (.vtp),
+/// image data (.vti), label surfaces (.vtp) and time series (.pvd). All writes are atomic.
+/// Provenance (grainlab version, command line, inputs) is added to every file's field data.
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "grainlab/core/volume.h"
+#include "grainlab/io/data_array.h"
+
+namespace grainlab::io {
+
+/// Spheres as vertices of an unstructured grid; "radius" is always written (unit m) as a point array.
+/// Every array must have positions.size() entries (Internal error otherwise).
+void writeParticlesVtu(const std::string& path, const std::vector<Vec3>& positions, const std::vector<double>& radii,
+                       const std::vector<DataArray>& pointArrays = {}, const FieldData& fieldData = {});
+
+/// Line segments (contact networks, bonds) as polydata: `lines[k] = (a, b)` indexes `points`;
+/// cellArrays have one value per line, pointArrays one per point.
+void writeLinesVtp(const std::string& path, const std::vector<Vec3>& points,
+                   const std::vector<std::pair<int, int>>& lines, const std::vector<DataArray>& cellArrays = {},
+                   const std::vector<DataArray>& pointArrays = {}, const FieldData& fieldData = {});
+
+/// Closed triangle meshes (walls, membranes, grain surfaces) as polydata.
+void writeTrianglesVtp(const std::string& path, const std::vector<Vec3>& points,
+                       const std::vector<std::array<int, 3>>& triangles, const std::vector<DataArray>& cellArrays = {},
+                       const FieldData& fieldData = {});
+
+/// Image data with spacing and origin from the volume; the scalar array is named `arrayName`.
+void writeImageVti(const std::string& path, const Volume<float>& v, const std::string& arrayName = "grey",
+                   const FieldData& fieldData = {});
+void writeImageVti(const std::string& path, const LabelVolume& v, const std::string& arrayName = "label",
+                   const FieldData& fieldData = {});
+void writeImageVti(const std::string& path, const Volume<std::uint8_t>& v, const std::string& arrayName = "mask",
+                   const FieldData& fieldData = {});
+
+/// Surfaces of every label > 0 (discrete marching cubes / flying edges), cell array "grain_id".
+void writeLabelSurfacesVtp(const std::string& path, const LabelVolume& labels, const FieldData& fieldData = {});
+
+/// A .pvd collection (time series). Paths of datasets are stored relative to the .pvd's folder.
+class PvdWriter {
+ public:
+  explicit PvdWriter(std::string pvdPath);
+  /// Records that `datasetPath` holds the state at `time` (part = block index for multi-part series).
+  void add(double time, const std::string& datasetPath, int part = 0);
+  /// Writes (atomically) the collection so far; may be called repeatedly.
+  void write() const;
+  std::size_t size() const { return mEntries.size(); }
+
+ private:
+  struct Entry { double time; std::string file; int part; };
+  std::string mPath;
+  std::vector<Entry> mEntries;
+};
+
+/// Readers used by tests and by `grainlab report`: point count and array names of a .vtu/.vtp/.vti.
+struct VtkSummary {
+  std::size_t points = 0;
+  std::size_t cells = 0;
+  std::vector<std::string> pointArrays;
+  std::vector<std::string> cellArrays;
+  std::vector<std::string> fieldArrays;
+};
+VtkSummary readVtkSummary(const std::string& path);
+
+}  // namespace grainlab::io
