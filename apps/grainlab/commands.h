@@ -22,6 +22,7 @@ void registerIo(CLI::App& app);
 void registerImaging(CLI::App& app);
 void registerPacking(CLI::App& app);
 void registerDem(CLI::App& app);
+void registerBench(CLI::App& app);
 void registerXrd(CLI::App& app);
 void registerDiagnose(CLI::App& app);
 

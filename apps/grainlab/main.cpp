@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   cli::registerImaging(app);
   cli::registerPacking(app);
   cli::registerDem(app);
+  cli::registerBench(app);
   cli::registerXrd(app);
   cli::registerDiagnose(app);
 
