@@ -30,6 +30,13 @@ struct Fidelity {
   double meanSurfaceDistance = 0;  ///< m
   double densityFactor = 1;        ///< multiply material density by this so agglomerate mass = grain mass
   std::vector<int> coordinationHistogram;  ///< [n] = number of spheres with n bonds
+  // --- added by packing/ (additive) ---
+  std::size_t sphereCount = 0;     ///< number of sub-spheres
+  std::size_t bondCount = 0;       ///< number of bonds
+  double meanCoordination = 0;     ///< 2 * bonds / spheres
+  int componentsBefore = 1;        ///< bond-graph components before the connectivity fix
+  int spheresDropped = 0;          ///< spheres removed by the connectivity fix (ConnectivityFix::DropSmall)
+  int bondsAdded = 0;              ///< bridging bonds added by the connectivity fix (ConnectivityFix::Reconnect)
 };
 
 struct Agglomerate {
