@@ -1,0 +1,20 @@
+/// @file demo.h
+/// @brief The thin end-to-end pipeline behind `grainlab demo`.
+#pragma once
+#include <cstdint>
+#include <string>
+
+namespace grainlab::cli {
+
+struct DemoOptions {
+  std::string outDir;
+  int grains = 30;
+  std::uint64_t seed = 7;
+  double finalStrain = 0.04;
+  int threads = 0;
+};
+
+/// Runs every stage for real and writes the outputs listed in README.md ("grainlab demo").
+void runDemo(const DemoOptions& options);
+
+}  // namespace grainlab::cli
