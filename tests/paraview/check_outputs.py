@@ -1,0 +1,105 @@
+"""Opens every VTK output of a grainlab run folder in ParaView's own Python, checks the expected
+arrays and time steps, renders each to PNG and checks the image is not blank.
+
+Usage: pvbatch --force-offscreen-rendering check_outputs.py RUN_DIR SPEC.json
+SPEC.json: {"files": {"particles.pvd": {"point_arrays": ["radius", ...], "min_timesteps": 2}, ...}}
+Exit status 0 when every check passes; prints one line per file.
+"""
+import json
+import os
+import sys
+
+from paraview import simple as pv  # noqa: E402
+
+
+def nonblank(png_path):
+    """True if the rendered image has enough non-background pixels (uses VTK's PNG reader)."""
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    r = vtkPNGReader()
+    r.SetFileName(png_path)
+    r.Update()
+    img = r.GetOutput()
+    arr = vtk_to_numpy(img.GetPointData().GetScalars())
+    if arr.ndim == 1:
+        arr = arr.reshape(-1, 1)
+    rgb = arr[:, :3].astype(int)
+    bg = rgb[0]
+    differing = (abs(rgb - bg).sum(axis=1) > 30).sum()
+    return differing / float(len(rgb)), differing
+
+
+def main():
+    run_dir, spec_path = sys.argv[1], sys.argv[2]
+    spec = json.load(open(spec_path))
+    failures = 0
+    for name, want in spec["files"].items():
+        path = os.path.join(run_dir, name)
+        if not os.path.exists(path):
+            print(f"FAIL {name}: missing")
+            failures += 1
+            continue
+        src = pv.OpenDataFile(path)
+        if src is None:
+            print(f"FAIL {name}: ParaView has no reader for it")
+            failures += 1
+            continue
+        src.UpdatePipeline()
+        info = src.GetDataInformation()
+        npts = info.GetNumberOfPoints()
+        pnames = [src.PointData.GetArray(i).GetName() for i in range(len(src.PointData))]
+        cnames = [src.CellData.GetArray(i).GetName() for i in range(len(src.CellData))]
+        steps = list(getattr(src, "TimestepValues", []) or [])
+        problems = []
+        for a in want.get("point_arrays", []):
+            if a not in pnames:
+                problems.append(f"point array '{a}' missing (has {pnames})")
+        for a in want.get("cell_arrays", []):
+            if a not in cnames:
+                problems.append(f"cell array '{a}' missing (has {cnames})")
+        if len(steps) < want.get("min_timesteps", 0):
+            problems.append(f"{len(steps)} time steps < {want['min_timesteps']}")
+        if npts < want.get("min_points", 1):
+            problems.append(f"{npts} points")
+        # render
+        view = pv.CreateRenderView()
+        view.ViewSize = [400, 300]
+        view.Background = [1, 1, 1]
+        try:
+            view.UseColorPaletteForBackground = 0
+        except AttributeError:
+            pass
+        if steps:
+            view.ViewTime = steps[-1]
+        shown = src
+        kind = want.get("render", "surface")
+        if kind == "glyph":
+            shown = pv.Glyph(Input=src, GlyphType="Sphere")
+            shown.ScaleArray = ["POINTS", "radius"]
+            shown.ScaleFactor = 2.0
+            shown.GlyphMode = "All Points"
+        elif kind == "tube":
+            shown = pv.Tube(Input=src)
+            shown.Radius = want.get("tube_radius", 0.0) or 0.0
+        elif kind == "contour":
+            shown = pv.Contour(Input=src, ContourBy=["POINTS", want["contour_array"]], Isosurfaces=[0.5])
+        disp = pv.Show(shown, view)
+        disp.DiffuseColor = [0.1, 0.3, 0.8]
+        disp.AmbientColor = [0.1, 0.3, 0.8]
+        pv.ResetCamera(view)
+        png = os.path.join(run_dir, "pv_" + os.path.splitext(name)[0] + ".png")
+        pv.SaveScreenshot(png, view, ImageResolution=[400, 300])
+        frac, n = nonblank(png)
+        if frac < 0.005:
+            problems.append(f"rendered image blank ({n} non-background pixels)")
+        pv.Delete(view)
+        if problems:
+            failures += 1
+            print(f"FAIL {name}: " + "; ".join(problems))
+        else:
+            print(f"OK {name}: {npts} points, arrays {pnames + cnames}, {len(steps)} steps, {frac:.1%} drawn")
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()
