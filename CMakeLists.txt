@@ -39,6 +39,7 @@ add_subdirectory(imaging)
 add_subdirectory(sphere-packing)
 add_subdirectory(dem)
 add_subdirectory(xrd)
+add_subdirectory(fusion)
 add_subdirectory(diagnose)
 add_subdirectory(apps)
 

@@ -1,12 +1,12 @@
 include(GoogleTest)
 # One test executable per module: tests/<module>/test_*.cpp -> test_<module>
 # (one link per module keeps build time down; ctest still sees every TEST separately).
-set(GRAINLAB_TEST_MODULES core io imaging packing dem xrd diagnose apps)
+set(GRAINLAB_TEST_MODULES core io imaging packing dem xrd fusion diagnose apps)
 foreach(mod ${GRAINLAB_TEST_MODULES})
   file(GLOB TSRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${mod}/test_*.cpp)
   if(TSRC)
     if(mod STREQUAL "apps")
-      set(deps grainlab::diagnose grainlab::io)
+      set(deps grainlab::diagnose grainlab::fusion grainlab::io)
     else()
       set(deps grainlab::${mod})
     endif()

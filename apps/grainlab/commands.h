@@ -24,6 +24,7 @@ void registerPacking(CLI::App& app);
 void registerDem(CLI::App& app);
 void registerBench(CLI::App& app);
 void registerXrd(CLI::App& app);
+void registerFusion(CLI::App& app);
 void registerDiagnose(CLI::App& app);
 
 }  // namespace grainlab::cli

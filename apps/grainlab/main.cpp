@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   cli::registerDem(app);
   cli::registerBench(app);
   cli::registerXrd(app);
+  cli::registerFusion(app);
   cli::registerDiagnose(app);
 
   try {
