@@ -1,9 +1,15 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(SOURCES)
-  grainlab_module(NAME packing SOURCES ${SOURCES} PUBLIC_DEPS grainlab::imaging)
+  grainlab_module(NAME packing SOURCES ${SOURCES} PUBLIC_DEPS grainlab::imaging PRIVATE_DEPS TBB::tbb)
 else()
   add_library(grainlab_packing INTERFACE)
   add_library(grainlab::packing ALIAS grainlab_packing)
   target_include_directories(grainlab_packing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(grainlab_packing INTERFACE grainlab::imaging)
+endif()
+
+# Benchmark (not built by default): cmake --build <dir> --target bench_packing_hcp
+if(SOURCES AND EXISTS ${CMAKE_SOURCE_DIR}/bench/packing/bench_hcp.cpp)
+  add_executable(bench_packing_hcp EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/packing/bench_hcp.cpp)
+  target_link_libraries(bench_packing_hcp PRIVATE grainlab::packing)
 endif()

@@ -24,6 +24,9 @@ struct Shape {
   double volume = 0;                 ///< m^3: exact for analytic shapes, voxel count * voxel volume for masks
   Vec3 centroid = Vec3::Zero();      ///< m
   Mat3 principalAxes = Mat3::Identity();  ///< columns: principal axes, largest extent first
+  /// Semi-axes (m) of the ellipsoid with the same second moments, sqrt(5 * eigenvalue), in the order of
+  /// principalAxes (largest first). 2 * principalSemiAxes.z() estimates the grain's smallest width.
+  Vec3 principalSemiAxes = Vec3::Zero();
   double minFeature = 0;             ///< m: resolution of the shape (voxel size for masks, 0 analytic)
   std::string name;                  ///< "sphere", "ellipsoid", "box", "mask", "label 17", ...
 
