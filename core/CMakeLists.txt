@@ -18,6 +18,8 @@ if(IO_SOURCES)
     PRIVATE ${HDF5_C_LIBRARIES} TIFF::TIFF ZLIB::ZLIB OpenVDB::openvdb ${VTK_LIBRARIES})
   target_include_directories(grainlab_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
   vtk_module_autoinit(TARGETS grainlab_io MODULES ${VTK_LIBRARIES})
+  # grainlab/io/vdb.h (opt-in, heavy) exposes OpenVDB types: its users need OpenVDB's headers/library
+  target_link_libraries(grainlab_io INTERFACE OpenVDB::openvdb)
 else()
   add_library(grainlab_io INTERFACE)
   add_library(grainlab::io ALIAS grainlab_io)

@@ -2,6 +2,7 @@
 /// @brief Internal helpers shared by the grainlab::io readers and writers (not installed, not public).
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -9,11 +10,14 @@
 
 namespace grainlab::io::detail {
 
-/// Voxel bytes as stored in a file (converted to host byte order) with the header information.
-struct RawVolume {
-  VolumeInfo info;
-  std::vector<unsigned char> bytes;
-};
+/// Receives voxel bytes in file order, converted to host byte order: `n` bytes starting at byte
+/// `offset` of the volume (chunks hold whole voxels). Readers stream through it so that a volume is
+/// never held twice (file type and output type) in memory.
+using VoxelSink = std::function<void(const unsigned char* bytes, std::size_t n, std::uint64_t offset)>;
+/// Called once with the validated header, before any voxel is delivered; returns the sink.
+using SinkFactory = std::function<VoxelSink(const VolumeInfo&)>;
+/// Size of the chunks readers stream (a multiple of every voxel size).
+inline constexpr std::size_t kStreamChunk = 16u << 20;
 
 /// A read-only view of typed voxels to be written.
 struct RawView {
@@ -52,9 +56,9 @@ void checkDims(const std::string& file, std::int64_t nx, std::int64_t ny, std::i
 
 // TIFF (tiff_io.cpp)
 VolumeInfo probeTiff(const std::string& path);
-RawVolume readTiff(const std::string& path, std::uint64_t maxBytes);
+void readTiff(const std::string& path, std::uint64_t maxBytes, const SinkFactory& start);
 VolumeInfo probeTiffSlices(const std::string& dir);
-RawVolume readTiffSlices(const std::string& dir, std::uint64_t maxBytes);
+void readTiffSlices(const std::string& dir, std::uint64_t maxBytes, const SinkFactory& start);
 std::vector<std::string> listTiffSlices(const std::string& dir);
 void writeTiff(const std::string& path, const RawView& v, bool compress);
 void writeTiffSlices(const std::string& dir, const RawView& v, bool compress);

@@ -1,6 +1,13 @@
 /// @file hdf5.h
 /// @brief HDF5 files (C API hidden): volumes, numeric tables and simulation histories, with string and
 /// number attributes for units and provenance. Files are written through a temporary + rename.
+///
+/// Layout (docs/io.md): volumes are 3-D datasets of shape (nz, ny, nx) (x fastest in memory, as
+/// Volume<T>) with attributes voxel_size [m] (x, y, z), origin [m] (x, y, z) and unit = "m"; tables
+/// are groups with one 1-D float64 dataset per column, attribute "columns" (comma-separated names in
+/// order) and a "unit" attribute on every column. Every failure becomes a grainlab::Error (the HDF5
+/// error stack is never printed). HDF5 is built thread-safe on Debian; one H5File must not be shared
+/// between threads without a lock.
 #pragma once
 #include <memory>
 #include <string>
@@ -43,6 +50,14 @@ class H5File {
   std::string stringAttribute(const std::string& objectPath, const std::string& key) const;
   double numberAttribute(const std::string& objectPath, const std::string& key) const;
   bool hasAttribute(const std::string& objectPath, const std::string& key) const;
+
+  /// 3-vector (or any length) number attributes, e.g. voxel_size/origin of volumes.
+  void setAttribute(const std::string& objectPath, const std::string& key, const std::vector<double>& values);
+  std::vector<double> vectorAttribute(const std::string& objectPath, const std::string& key) const;
+  /// Deflate level (0 = none, 1..9) for volumes written after this call; default 1.
+  void setCompression(int level);
+  /// Names of the members of a group (sorted), e.g. the frames of a history.
+  std::vector<std::string> list(const std::string& group) const;
 
   /// Writes grainlab version, command line, creation time and input hashes as root attributes.
   void writeProvenance();

@@ -3,6 +3,7 @@
 /// image data (.vti), label surfaces (.vtp) and time series (.pvd). All writes are atomic.
 /// Provenance (grainlab version, command line, inputs) is added to every file's field data.
 #pragma once
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -62,7 +63,20 @@ struct VtkSummary {
   std::vector<std::string> pointArrays;
   std::vector<std::string> cellArrays;
   std::vector<std::string> fieldArrays;
+  /// Bounds of the points (xmin, xmax, ymin, ymax, zmin, zmax).
+  std::array<double, 6> bounds{};
+  /// Value range (min, max over all components) of every point / cell array, by name.
+  std::vector<std::pair<std::string, std::array<double, 2>>> pointRanges, cellRanges;
 };
 VtkSummary readVtkSummary(const std::string& path);
+
+/// One <DataSet> of a .pvd collection (file as written: relative to the .pvd's folder).
+struct PvdEntry {
+  double time = 0;
+  int part = 0;
+  std::string file;
+};
+/// Reads a .pvd collection (Io error if missing, Format error if not a VTK collection).
+std::vector<PvdEntry> readPvd(const std::string& path);
 
 }  // namespace grainlab::io
