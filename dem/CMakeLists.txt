@@ -1,6 +1,7 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(SOURCES)
-  grainlab_module(NAME dem SOURCES ${SOURCES} PUBLIC_DEPS grainlab::packing)
+  grainlab_module(NAME dem SOURCES ${SOURCES} PUBLIC_DEPS grainlab::packing PRIVATE_DEPS OpenMP::OpenMP_CXX)
+  target_compile_options(grainlab_dem PRIVATE $<$<CONFIG:Release>:-O3>)
 else()
   add_library(grainlab_dem INTERFACE)
   add_library(grainlab::dem ALIAS grainlab_dem)

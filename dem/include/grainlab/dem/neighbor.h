@@ -1,0 +1,58 @@
+/// @file neighbor.h
+/// @brief Cell-list neighbour search with a Verlet skin: a half pair list in CSR form (i < j, rows
+/// sorted by j) with per-pair contact history carried across rebuilds, and per-wall candidate lists.
+///
+/// Rebuild criterion: max particle displacement since the last build + wall motion > skin/2.
+/// Buffers are reused; after warm-up a rebuild allocates nothing unless the pair count grows.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "grainlab/dem/contact_law.h"
+#include "grainlab/dem/particles.h"
+#include "grainlab/dem/walls.h"
+
+namespace grainlab::dem {
+
+class NeighborList {
+ public:
+  /// Builds pair candidates with centre distance < ri + rj + skin, and wall candidates with
+  /// distance < r + skin. Histories of pairs present before are kept, others start at zero.
+  void build(const Particles& p, const std::vector<Wall>& walls, double skin, int threads = 1);
+  /// True when a rebuild is needed (displacement since last build or wall motion > skin / 2).
+  bool needsRebuild(const Particles& p, const std::vector<Wall>& walls) const;
+
+  std::size_t pairCount() const { return mJ.size(); }
+  std::size_t builds() const { return mBuilds; }
+  double skin() const { return mSkin; }
+  // CSR half list: for particle i, pairs k in [rowStart[i], rowStart[i+1]) with partner j[k] > i
+  const std::vector<std::int64_t>& rowStart() const { return mRow; }
+  const std::vector<std::int32_t>& partner() const { return mJ; }
+  std::vector<ContactHistory>& history() { return mHist; }
+  const std::vector<ContactHistory>& history() const { return mHist; }
+  /// Wall candidates: for wall w, entries [wallStart[w], wallStart[w+1]) of wallParticle / wallHistory.
+  const std::vector<std::int64_t>& wallStart() const { return mWallRow; }
+  const std::vector<std::int32_t>& wallParticle() const { return mWallP; }
+  std::vector<ContactHistory>& wallHistory() { return mWallHist; }
+  const std::vector<ContactHistory>& wallHistory() const { return mWallHist; }
+  /// Clears the histories of all pairs touching particle i (e.g. after teleporting it).
+  void invalidate() { mBuilds = 0; mRow.clear(); mJ.clear(); mHist.clear(); }
+
+ private:
+  double mSkin = 0;
+  std::size_t mBuilds = 0;
+  std::vector<std::int64_t> mRow, mRowOld;
+  std::vector<std::int32_t> mJ, mJOld;
+  std::vector<ContactHistory> mHist, mHistOld;
+  std::vector<std::int64_t> mWallRow, mWallRowOld;
+  std::vector<std::int32_t> mWallP, mWallPOld;
+  std::vector<ContactHistory> mWallHist, mWallHistOld;
+  std::vector<double> mX0, mY0, mZ0;      // positions at last build
+  std::vector<Vec3> mWallPoint0;          // wall points at last build
+  std::vector<double> mWallRadius0;
+  // cell grid
+  std::vector<std::int32_t> mCellStart, mCellNext, mCellOf, mFill, mRowTmp;
+  std::vector<int> mCellCoord;
+};
+
+}  // namespace grainlab::dem

@@ -1,0 +1,162 @@
+/// @file simulation.h
+/// @brief A DEM simulation: a Scene, a contact law, a bond law, effects, and an ordered list of
+/// stages run every step.
+///
+/// Default stages, in order: "predict" (half kick + drift of particles, wall motion), "collide" (neighbour-list update), "contact_forces", "bond_forces",
+/// "effects" (body forces of effects), "external_forces" (force hooks, e.g. membrane pressure),
+/// "integrate" (second half kick: x, v synchronous at t+dt), "walls" (servo velocities from this step's
+/// wall forces, applied in the next predict), "check" (instability), "record" (recorders).
+/// Stages may be inserted before any named stage. Step hooks run after "integrate".
+///
+/// Threads: OpenMP; pair, wall and bond loops are split into `threads` contiguous ranges, each
+/// accumulating into its own force buffer; the buffers are summed in thread order, so results are
+/// bit-identical for a given thread count (and may differ in the last bits across thread counts).
+#pragma once
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "grainlab/dem/bond_law.h"
+#include "grainlab/dem/contact_law.h"
+#include "grainlab/dem/effect.h"
+#include "grainlab/dem/energy.h"
+#include "grainlab/dem/neighbor.h"
+#include "grainlab/dem/recorder.h"
+#include "grainlab/dem/scene.h"
+#include "grainlab/dem/timestep.h"
+
+namespace grainlab::dem {
+
+struct SimulationOptions {
+  double timestep = 0;           ///< s; 0 => automatic: safety × critical
+  double safety = 0.2;           ///< fraction of the critical time step
+  bool forceTimestep = false;    ///< accept a time step above critical (otherwise Unstable error)
+  double localDamping = 0;       ///< α of local non-viscous damping (PFC default 0.7); 0 = off
+  double densityScaling = 1;     ///< inertial mass multiplier (quasi-static runs)
+  double skin = 0;               ///< Verlet skin (m); 0 => 0.1 × mean radius
+  int threads = 1;               ///< worker threads (OpenMP)
+  int checkInterval = 100;       ///< steps between instability checks (0 = never)
+  double maxOverlapRatio = 0.5;  ///< Unstable when overlap / min radius exceeds this
+  double kineticLimit = 0;       ///< J; Unstable when kinetic energy exceeds it (0 => 1e6 × reference)
+};
+
+/// One particle–particle or particle–wall contact (snapshot for force networks, Love–Weber stress).
+struct ContactInfo {
+  Index i = -1;          ///< particle (a) — for wall contacts, the particle
+  Index j = -1;          ///< particle (b); -1 for a wall contact
+  Index wall = -1;       ///< wall index for wall contacts
+  Vec3 point = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();  ///< from i to j (from the wall to the particle)
+  Vec3 force = Vec3::Zero();   ///< on j (on the particle for wall contacts)
+  double overlap = 0;
+};
+
+class Simulation;
+
+/// A stage of the step (YADE engine / LAMMPS fix).
+class Stage {
+ public:
+  virtual ~Stage() = default;
+  virtual const char* name() const = 0;
+  virtual void run(Simulation& sim) = 0;
+};
+
+using Hook = std::function<void(Simulation&)>;
+
+class Simulation {
+ public:
+  Simulation(Scene scene, std::unique_ptr<ContactLaw> contactLaw, SimulationOptions options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// Default: the registry's "parallel_bond" with default parameters.
+  void setBondLaw(std::unique_ptr<BondLaw> law);
+  void addEffect(std::unique_ptr<Effect> effect);
+  /// Runs in the "external_forces" stage each step (add to scene().particles.f*/t*).
+  void addForceHook(std::string name, Hook hook);
+  /// Runs right after "integrate" each step (e.g. move membrane edge rows, update servo targets).
+  void addStepHook(std::string name, Hook hook);
+  /// Inserts a custom stage before the stage named `before` (throws Value error if unknown).
+  void insertStage(const std::string& before, std::unique_ptr<Stage> stage);
+  /// Recorder called every `interval` steps (and at step 0 after initialize).
+  void addRecorder(std::shared_ptr<Recorder> recorder, int interval);
+  std::vector<std::string> stageNames() const;
+
+  /// Validates the scene, runs effect setup, builds neighbour lists, computes forces at t = 0
+  /// (contact, bond, effects and force hooks, which are thus called once here) and fixes the time step (throws Unstable if options.timestep > critical and not forced).
+  /// Called automatically by the first step().
+  void initialize();
+  void step();
+  void run(Index steps);
+  /// Runs until `stop(sim)` is true or maxSteps steps were made; returns the steps made.
+  Index runUntil(const std::function<bool(const Simulation&)>& stop, Index maxSteps);
+
+  Scene& scene() { return mScene; }
+  const Scene& scene() const { return mScene; }
+  const SimulationOptions& options() const { return mOptions; }
+  const ContactLaw& contactLaw() const { return *mContactLaw; }
+  const BondLaw& bondLaw() const { return *mBondLaw; }
+  const std::vector<std::unique_ptr<Effect>>& effects() const { return mEffects; }
+  /// The effect with that name, or nullptr.
+  Effect* effect(const std::string& name) const;
+  double time() const { return mTime; }
+  Index stepCount() const { return mStep; }
+  double timestep() const { return mDt; }
+  bool initialized() const { return mInitialized; }
+  /// Changes the time step (re-checked against the critical one unless forced).
+  void setTimestep(double dt);
+  /// Critical time step for the current state (masses × density scaling, contacts, bonds).
+  TimestepEstimate estimateTimestep() const;
+
+  const std::vector<BondBreakEvent>& bondBreaks() const { return mBreaks; }
+  /// Force on each wall during the last step (Scene::walls order).
+  const std::vector<WallForce>& wallForces() const { return mWallForces; }
+  /// Active (touching) contacts in the last force evaluation (pairs + walls).
+  Index contactCount() const { return mContactCount; }
+  Index pairContactCount() const { return mPairContacts; }
+  const NeighborList& neighbors() const { return mNeighbors; }
+  /// Snapshot of active contacts (recomputes geometry; forces are the last step's elastic + shear).
+  std::vector<ContactInfo> contacts() const;
+  EnergyReport energy() const;
+  /// Gravity acceleration from the enabled "gravity" effect (zero if none).
+  Vec3 gravity() const;
+
+  // Internal stage bodies (public so custom stages can call them).
+  void stagePredict();
+  void stageCollide();
+  void stageContactForces();
+  void stageBondForces();
+  void stageEffects();
+  void stageExternal();
+  void stageIntegrate();
+  void stageWalls();
+  void stageCheck();
+  void stageRecord();
+
+ private:
+  double integrateParallel(bool predict);
+  void reduceBuffers();
+  Scene mScene;
+  std::unique_ptr<ContactLaw> mContactLaw;
+  std::unique_ptr<BondLaw> mBondLaw;
+  std::vector<std::unique_ptr<Effect>> mEffects;
+  std::vector<const Effect*> mContactEffects;
+  std::vector<std::pair<std::string, Hook>> mForceHooks, mStepHooks;
+  std::vector<std::unique_ptr<Stage>> mStages;
+  std::vector<std::pair<std::shared_ptr<Recorder>, int>> mRecorders;
+  SimulationOptions mOptions;
+  NeighborList mNeighbors;
+  std::vector<ForceBuffer> mBuffers;               // per thread (thread 0 writes the particles)
+  std::vector<std::vector<WallForce>> mWallBuf;    // per thread
+  std::vector<std::vector<BondBreakEvent>> mBreakBuf;
+  std::vector<std::int64_t> mPairSplit, mWallSplit, mBondSplit, mPartSplit;
+  std::vector<WallForce> mWallForces;
+  std::vector<BondBreakEvent> mBreaks;
+  double mTime = 0, mDt = 0, mDampingWork = 0, mKineticRef = 0;
+  Index mStep = 0, mContactCount = 0, mPairContacts = 0;
+  bool mInitialized = false;
+};
+
+}  // namespace grainlab::dem

@@ -1,0 +1,692 @@
+#include "grainlab/dem/simulation.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "grainlab/core/error.h"
+#include "grainlab/dem/integrator.h"
+
+namespace grainlab::dem {
+
+namespace {
+class FnStage final : public Stage {
+ public:
+  FnStage(const char* n, void (Simulation::*f)()) : mName(n), mF(f) {}
+  const char* name() const override { return mName; }
+  void run(Simulation& s) override { (s.*mF)(); }
+ private:
+  const char* mName;
+  void (Simulation::*mF)();
+};
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+/// Splits [0, total) into `parts` contiguous ranges.
+void evenSplit(std::vector<std::int64_t>& split, std::int64_t total, int parts) {
+  split.resize(parts + 1);
+  for (int t = 0; t <= parts; ++t) split[t] = total * t / parts;
+}
+}  // namespace
+
+Simulation::Simulation(Scene scene, std::unique_ptr<ContactLaw> contactLaw, SimulationOptions options)
+    : mScene(std::move(scene)), mContactLaw(std::move(contactLaw)), mOptions(options) {
+  if (!mContactLaw) throw Error(ErrorKind::Value, "Simulation: a contact law is required");
+  requireInRange(mOptions.threads, 1, 1024, "threads");
+  requireInRange(mOptions.safety, 1e-6, 1.0, "safety");
+  requireInRange(mOptions.localDamping, 0.0, 0.99, "local_damping");
+  requireInRange(mOptions.densityScaling, 1e-6, 1e12, "density_scaling");
+  requireInRange(mOptions.timestep, 0.0, 1e3, "timestep");
+  requireInRange(mOptions.skin, 0.0, 1e3, "skin");
+  requireInRange(mOptions.maxOverlapRatio, 1e-6, 2.0, "max_overlap_ratio");
+  mBondLaw = std::make_unique<ParallelBondLaw>(ParallelBondLaw::declare());
+  mStages.push_back(std::make_unique<FnStage>("predict", &Simulation::stagePredict));
+  mStages.push_back(std::make_unique<FnStage>("collide", &Simulation::stageCollide));
+  mStages.push_back(std::make_unique<FnStage>("contact_forces", &Simulation::stageContactForces));
+  mStages.push_back(std::make_unique<FnStage>("bond_forces", &Simulation::stageBondForces));
+  mStages.push_back(std::make_unique<FnStage>("effects", &Simulation::stageEffects));
+  mStages.push_back(std::make_unique<FnStage>("external_forces", &Simulation::stageExternal));
+  mStages.push_back(std::make_unique<FnStage>("integrate", &Simulation::stageIntegrate));
+  mStages.push_back(std::make_unique<FnStage>("walls", &Simulation::stageWalls));
+  mStages.push_back(std::make_unique<FnStage>("check", &Simulation::stageCheck));
+  mStages.push_back(std::make_unique<FnStage>("record", &Simulation::stageRecord));
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::setBondLaw(std::unique_ptr<BondLaw> law) {
+  if (!law) throw Error(ErrorKind::Value, "setBondLaw: null bond law");
+  mBondLaw = std::move(law);
+}
+void Simulation::addEffect(std::unique_ptr<Effect> effect) {
+  if (!effect) throw Error(ErrorKind::Value, "addEffect: null effect");
+  if (mInitialized) throw Error(ErrorKind::Value, "addEffect: effects must be added before the simulation starts");
+  for (const auto& e : mEffects)
+    if (std::string(e->name()) == effect->name())
+      throwValue("", "effect", effect->name(), "effect added twice");
+  mEffects.push_back(std::move(effect));
+}
+void Simulation::addForceHook(std::string name, Hook hook) { mForceHooks.emplace_back(std::move(name), std::move(hook)); }
+void Simulation::addStepHook(std::string name, Hook hook) { mStepHooks.emplace_back(std::move(name), std::move(hook)); }
+void Simulation::insertStage(const std::string& before, std::unique_ptr<Stage> stage) {
+  for (auto it = mStages.begin(); it != mStages.end(); ++it)
+    if (before == (*it)->name()) {
+      mStages.insert(it, std::move(stage));
+      return;
+    }
+  std::string names;
+  for (auto& s : stageNames()) names += (names.empty() ? "" : ", ") + s;
+  throwValue("", "stage", before, "unknown stage", "one of: " + names);
+}
+void Simulation::addRecorder(std::shared_ptr<Recorder> recorder, int interval) {
+  requireInRange(interval, 1, 1e18, "recorder interval");
+  mRecorders.emplace_back(std::move(recorder), interval);
+}
+std::vector<std::string> Simulation::stageNames() const {
+  std::vector<std::string> out;
+  for (const auto& s : mStages) out.emplace_back(s->name());
+  return out;
+}
+Effect* Simulation::effect(const std::string& name) const {
+  for (const auto& e : mEffects)
+    if (name == e->name()) return e.get();
+  return nullptr;
+}
+Vec3 Simulation::gravity() const {
+  for (const auto& e : mEffects)
+    if (e->enabled())
+      if (auto* g = dynamic_cast<const GravityEffect*>(e.get())) return g->acceleration();
+  return Vec3::Zero();
+}
+
+void Simulation::initialize() {
+  if (mInitialized) return;
+  mScene.validate();
+  const auto& P = mScene.particles;
+  const std::size_t n = P.size();
+  if (mOptions.skin == 0) {
+    double rs = 0;
+    for (double r : P.radius) rs += r;
+    mOptions.skin = n ? 0.1 * rs / n : 1e-3;
+  }
+  for (auto& e : mEffects)
+    if (e->enabled()) e->setup(*this);
+  mContactEffects.clear();
+  for (auto& e : mEffects)
+    if (e->enabled() && e->wantsContacts()) mContactEffects.push_back(e.get());
+  const int T = mOptions.threads;
+  mBuffers.resize(T);
+  for (auto& b : mBuffers) b.resize(n);
+  mWallBuf.assign(T, std::vector<WallForce>(mScene.walls.size()));
+  mBreakBuf.assign(T, {});
+  for (auto& b : mBreakBuf) b.reserve(64);
+  mWallForces.assign(mScene.walls.size(), WallForce{});
+  evenSplit(mPartSplit, static_cast<std::int64_t>(n), T);
+  evenSplit(mBondSplit, static_cast<std::int64_t>(mScene.bonds.size()), T);
+  mNeighbors.build(P, mScene.walls, mOptions.skin, T);
+  mInitialized = true;
+  // forces at t = 0 (for contact counts in the time step estimate); state is not advanced
+  mDt = mOptions.timestep > 0 ? mOptions.timestep : 1e-300;
+  {
+    // evaluate contacts with dt = 0 increments: copy histories so nothing changes
+    auto hist = mNeighbors.history();
+    auto whist = mNeighbors.wallHistory();
+    const double keep = mDt;
+    mDt = 0;
+    stageContactForces();
+    stageBondForces();
+    mDt = keep;
+    mNeighbors.history() = hist;
+    mNeighbors.wallHistory() = whist;
+    stageEffects();
+    stageExternal();
+  }
+  const TimestepEstimate est = estimateTimestep();
+  if (mOptions.timestep > 0) {
+    mDt = mOptions.timestep;
+    if (mDt > est.critical && !mOptions.forceTimestep) {
+      std::ostringstream s;
+      s << "time step " << mDt << " s exceeds the critical time step " << est.critical << " s (limited by "
+        << est.limitedBy << " of particle id " << (est.particle >= 0 ? P.id[est.particle] : -1)
+        << "); use a time step <= " << est.recommended << " s (safety " << mOptions.safety
+        << "), raise density scaling, or force it";
+      throw Error({ErrorKind::Unstable, "", "timestep", fmt(mDt), s.str(), "<= " + fmt(est.critical) + " s"});
+    }
+  } else {
+    mDt = est.recommended;
+  }
+  double ke = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    ke += 0.5 * P.mass[k] * (P.vx[k] * P.vx[k] + P.vy[k] * P.vy[k] + P.vz[k] * P.vz[k]);
+  mKineticRef = ke;
+  for (auto& [rec, interval] : mRecorders) rec->record(*this);
+}
+
+TimestepEstimate Simulation::estimateTimestep() const {
+  TimestepEstimate est;
+  est.safety = mOptions.safety;
+  const auto& P = mScene.particles;
+  const std::size_t n = P.size();
+  std::vector<double> kt(n, 0), kr(n, 0);
+  const auto& row = mNeighbors.rowStart();
+  const auto& J = mNeighbors.partner();
+  if (row.size() == n + 1) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (auto k = row[i]; k < row[i + 1]; ++k) {
+        const std::size_t j = J[k];
+        const double dx = P.x[j] - P.x[i], dy = P.y[j] - P.y[i], dz = P.z[j] - P.z[i];
+        const double d = std::sqrt(dx * dx + dy * dy + dz * dz), ov = P.radius[i] + P.radius[j] - d;
+        if (ov <= 0) continue;
+        const double kn = mContactLaw->normalStiffness(P.radius[i], P.radius[j], ov, nullptr);
+        const double ks = mContactLaw->shearStiffness(P.radius[i], P.radius[j], ov, nullptr);
+        kt[i] += kn; kt[j] += kn;
+        kr[i] += ks * P.radius[i] * P.radius[i];
+        kr[j] += ks * P.radius[j] * P.radius[j];
+      }
+  }
+  const auto& wrow = mNeighbors.wallStart();
+  const auto& wp = mNeighbors.wallParticle();
+  for (std::size_t w = 0; w + 1 < wrow.size() && w < mScene.walls.size(); ++w)
+    for (auto k = wrow[w]; k < wrow[w + 1]; ++k) {
+      const std::size_t i = wp[k];
+      double ov; Vec3 nn, cp;
+      if (!mScene.walls[w].distance(P.position(i), P.radius[i], 0, ov, nn, cp) || ov <= 0) continue;
+      kt[i] += mContactLaw->normalStiffness(0, P.radius[i], ov, &mScene.walls[w]);
+      kr[i] += mContactLaw->shearStiffness(0, P.radius[i], ov, &mScene.walls[w]) * P.radius[i] * P.radius[i];
+    }
+  const auto& B = mScene.bonds;
+  for (std::size_t b = 0; b < B.size(); ++b) {
+    if (B.broken[b]) continue;
+    double t, r;
+    mBondLaw->stiffness(B, b, t, r);
+    kt[B.i[b]] += t; kt[B.j[b]] += t;
+    kr[B.i[b]] += r; kr[B.j[b]] += r;
+  }
+  est.critical = 1e300;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = P.mass[i] * mOptions.densityScaling, I = P.inertia[i] * mOptions.densityScaling;
+    const double r = P.radius[i];
+    double k1 = std::max(kt[i], mContactLaw->normalStiffness(r, r, 0.0, nullptr));
+    double k2 = std::max(kr[i], mContactLaw->shearStiffness(r, r, 0.0, nullptr) * r * r);
+    const double d1 = std::sqrt(m / k1), d2 = std::sqrt(I / k2);
+    if (d1 < est.critical) { est.critical = d1; est.particle = static_cast<Index>(i); est.limitedBy = "translation (contact/bond normal stiffness)"; }
+    if (d2 < est.critical) { est.critical = d2; est.particle = static_cast<Index>(i); est.limitedBy = "rotation (shear/bending stiffness)"; }
+  }
+  if (n == 0) est.critical = 1.0;
+  est.recommended = est.safety * est.critical;
+  return est;
+}
+
+void Simulation::setTimestep(double dt) {
+  requireInRange(dt, 1e-300, 1e3, "timestep");
+  if (!mOptions.forceTimestep) {
+    auto est = estimateTimestep();
+    if (dt > est.critical)
+      throw Error({ErrorKind::Unstable, "", "timestep", fmt(dt), "time step exceeds the critical time step " +
+                   fmt(est.critical) + " s (" + est.limitedBy + ")", "<= " + fmt(est.critical) + " s"});
+  }
+  mDt = dt;
+}
+
+void Simulation::step() {
+  if (!mInitialized) initialize();
+  for (auto& s : mStages) s->run(*this);
+  mTime += mDt;
+  ++mStep;
+}
+
+void Simulation::run(Index steps) {
+  for (Index k = 0; k < steps; ++k) step();
+}
+
+Index Simulation::runUntil(const std::function<bool(const Simulation&)>& stop, Index maxSteps) {
+  Index k = 0;
+  if (!mInitialized) initialize();
+  while (k < maxSteps && !stop(*this)) { step(); ++k; }
+  return k;
+}
+
+void Simulation::stageCollide() {
+  if (mNeighbors.needsRebuild(mScene.particles, mScene.walls))
+    mNeighbors.build(mScene.particles, mScene.walls, mOptions.skin, mOptions.threads);
+}
+
+void Simulation::stageContactForces() {
+  auto& P = mScene.particles;
+  const int T = mOptions.threads;
+  const std::int64_t n = static_cast<std::int64_t>(P.size());
+  // thread 0 accumulates straight into the particle arrays
+  std::swap(P.fx, mBuffers[0].fx); std::swap(P.fy, mBuffers[0].fy); std::swap(P.fz, mBuffers[0].fz);
+  std::swap(P.tx, mBuffers[0].tx); std::swap(P.ty, mBuffers[0].ty); std::swap(P.tz, mBuffers[0].tz);
+  const auto& row = mNeighbors.rowStart();
+  const std::int32_t* J = mNeighbors.partner().data();
+  ContactHistory* H = mNeighbors.history().data();
+  const auto& wrow = mNeighbors.wallStart();
+  const std::int32_t* WP = mNeighbors.wallParticle().data();
+  ContactHistory* WH = mNeighbors.wallHistory().data();
+  const std::int64_t nw = wrow.empty() ? 0 : wrow.back();
+  // balanced split of rows by pair count
+  mPairSplit.resize(T + 1);
+  mPairSplit[0] = 0;
+  const std::int64_t npairs = row.empty() ? 0 : row.back();
+  for (int t = 1; t < T; ++t) {
+    const std::int64_t target = npairs * t / T;
+    mPairSplit[t] = std::lower_bound(row.begin(), row.end() - 1, target) - row.begin();
+    mPairSplit[t] = std::max(mPairSplit[t], mPairSplit[t - 1]);
+  }
+  mPairSplit[T] = n;
+  evenSplit(mWallSplit, nw, T);
+  const ContactLaw& law = *mContactLaw;
+  const double dt = mDt, s = mOptions.densityScaling;
+  const std::size_t nEff = mContactEffects.size();
+  const Effect* const* eff = mContactEffects.data();
+  const std::size_t nWalls = mScene.walls.size();
+  Index pairContacts = 0, wallContacts = 0;
+#pragma omp parallel num_threads(T) reduction(+ : pairContacts, wallContacts)
+  {
+    const int t = omp_get_thread_num();
+    ForceBuffer& fb = mBuffers[t];
+    std::fill(fb.fx.begin(), fb.fx.end(), 0.0); std::fill(fb.fy.begin(), fb.fy.end(), 0.0);
+    std::fill(fb.fz.begin(), fb.fz.end(), 0.0); std::fill(fb.tx.begin(), fb.tx.end(), 0.0);
+    std::fill(fb.ty.begin(), fb.ty.end(), 0.0); std::fill(fb.tz.begin(), fb.tz.end(), 0.0);
+    double* fx = fb.fx.data(); double* fy = fb.fy.data(); double* fz = fb.fz.data();
+    double* tx = fb.tx.data(); double* ty = fb.ty.data(); double* tz = fb.tz.data();
+    const double* X = P.x.data(); const double* Y = P.y.data(); const double* Z = P.z.data();
+    const double* VX = P.vx.data(); const double* VY = P.vy.data(); const double* VZ = P.vz.data();
+    const double* WX = P.wx.data(); const double* WY = P.wy.data(); const double* WZ = P.wz.data();
+    const double* R = P.radius.data(); const double* M = P.mass.data();
+    ContactInput in;
+    ContactOutput out;
+    in.dt = dt;
+    Index pc = 0;
+    for (std::int64_t i = mPairSplit[t]; i < mPairSplit[t + 1]; ++i) {
+      const std::int64_t k0 = row[i], k1 = row[i + 1];
+      if (k0 == k1) continue;
+      const double xi = X[i], yi = Y[i], zi = Z[i], ri = R[i], mi = M[i];
+      double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+      for (std::int64_t k = k0; k < k1; ++k) {
+        const std::int32_t j = J[k];
+        const double dx = X[j] - xi, dy = Y[j] - yi, dz = Z[j] - zi;
+        const double rs = ri + R[j];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 >= rs * rs) {
+          H[k] = ContactHistory{};
+          continue;
+        }
+        ++pc;
+        const double d = std::sqrt(d2);
+        const double inv = 1.0 / d;
+        const Vec3 nrm(dx * inv, dy * inv, dz * inv);
+        const double ov = rs - d;
+        const double ai = ri - 0.5 * ov;        // arm from i to the contact point
+        const double aj = -(R[j] - 0.5 * ov);   // arm from j (along n)
+        const Vec3 wi(WX[i], WY[i], WZ[i]), wj(WX[j], WY[j], WZ[j]);
+        // ω × (arm n)
+        const Vec3 vci = Vec3(VX[i], VY[i], VZ[i]) + ai * wi.cross(nrm);
+        const Vec3 vcj = Vec3(VX[j], VY[j], VZ[j]) + aj * wj.cross(nrm);
+        in.normal = nrm;
+        in.overlap = ov;
+        in.ra = ri;
+        in.rb = R[j];
+        in.meff = s * mi * M[j] / (mi + M[j]);
+        in.vrel = vcj - vci;
+        in.wrel = wj - wi;
+        in.wall = nullptr;
+        out.moment.setZero();
+        law.compute(in, H[k], out);
+        for (std::size_t e = 0; e < nEff; ++e) eff[e]->onContact(in, H[k], out);
+        const Vec3& F = out.force;
+        // torque on j: (aj n) × F + M ; on i: (ai n) × (−F) − M
+        const Vec3 nxF = nrm.cross(F);
+        fx[j] += F.x(); fy[j] += F.y(); fz[j] += F.z();
+        fxi -= F.x(); fyi -= F.y(); fzi -= F.z();
+        tx[j] += aj * nxF.x() + out.moment.x();
+        ty[j] += aj * nxF.y() + out.moment.y();
+        tz[j] += aj * nxF.z() + out.moment.z();
+        txi += -ai * nxF.x() - out.moment.x();
+        tyi += -ai * nxF.y() - out.moment.y();
+        tzi += -ai * nxF.z() - out.moment.z();
+      }
+      fx[i] += fxi; fy[i] += fyi; fz[i] += fzi;
+      tx[i] += txi; ty[i] += tyi; tz[i] += tzi;
+    }
+    pairContacts += pc;
+    // walls
+    auto& wf = mWallBuf[t];
+    for (auto& w : wf) w = WallForce{};
+    Index wc = 0;
+    const std::int64_t e0 = mWallSplit[t], e1 = mWallSplit[t + 1];
+    for (std::size_t w = 0; w < nWalls; ++w) {
+      const Wall& wall = mScene.walls[w];
+      const std::int64_t b0 = std::max(e0, wrow[w]), b1 = std::min(e1, wrow[w + 1]);
+      for (std::int64_t k = b0; k < b1; ++k) {
+        const std::int32_t i = WP[k];
+        const Vec3 c(X[i], Y[i], Z[i]);
+        double ov; Vec3 nrm, cp;
+        if (!wall.distance(c, R[i], 0.0, ov, nrm, cp) || ov <= 0) {
+          WH[k] = ContactHistory{};
+          continue;
+        }
+        ++wc;
+        const Vec3 arm = cp - c;
+        const Vec3 wi(WX[i], WY[i], WZ[i]);
+        Vec3 vwall = wall.velocity;
+        if (wall.kind == WallKind::Cylinder) vwall -= wall.radialVelocity * nrm;
+        in.normal = nrm;
+        in.overlap = ov;
+        in.ra = 0;
+        in.rb = R[i];
+        in.meff = s * M[i];
+        in.vrel = Vec3(VX[i], VY[i], VZ[i]) + wi.cross(arm) - vwall;
+        in.wrel = wi;
+        in.wall = &wall;
+        out.moment.setZero();
+        law.compute(in, WH[k], out);
+        for (std::size_t e = 0; e < nEff; ++e) eff[e]->onContact(in, WH[k], out);
+        const Vec3& F = out.force;
+        const Vec3 tq = arm.cross(F) + out.moment;
+        fx[i] += F.x(); fy[i] += F.y(); fz[i] += F.z();
+        tx[i] += tq.x(); ty[i] += tq.y(); tz[i] += tq.z();
+        wf[w].force -= F;
+        wf[w].normalForce += F.dot(nrm);
+        wf[w].contacts += 1;
+        wf[w].stiffnessSum += out.kn;
+      }
+    }
+    wallContacts += wc;
+  }
+  mPairContacts = pairContacts;
+  mContactCount = pairContacts + wallContacts;
+  for (auto& w : mWallForces) w = WallForce{};
+  for (int t = 0; t < T; ++t)
+    for (std::size_t w = 0; w < nWalls; ++w) {
+      mWallForces[w].force += mWallBuf[t][w].force;
+      mWallForces[w].normalForce += mWallBuf[t][w].normalForce;
+      mWallForces[w].contacts += mWallBuf[t][w].contacts;
+      mWallForces[w].stiffnessSum += mWallBuf[t][w].stiffnessSum;
+    }
+  // thread 0's buffer goes back into the particle arrays (bond stage continues accumulating)
+  std::swap(P.fx, mBuffers[0].fx); std::swap(P.fy, mBuffers[0].fy); std::swap(P.fz, mBuffers[0].fz);
+  std::swap(P.tx, mBuffers[0].tx); std::swap(P.ty, mBuffers[0].ty); std::swap(P.tz, mBuffers[0].tz);
+  if (mScene.bonds.size() == 0) reduceBuffers();
+}
+
+void Simulation::stageBondForces() {
+  auto& B = mScene.bonds;
+  if (B.size() == 0) return;
+  auto& P = mScene.particles;
+  const int T = mOptions.threads;
+  std::swap(P.fx, mBuffers[0].fx); std::swap(P.fy, mBuffers[0].fy); std::swap(P.fz, mBuffers[0].fz);
+  std::swap(P.tx, mBuffers[0].tx); std::swap(P.ty, mBuffers[0].ty); std::swap(P.tz, mBuffers[0].tz);
+  if (static_cast<std::int64_t>(B.size()) != mBondSplit.back()) evenSplit(mBondSplit, static_cast<std::int64_t>(B.size()), T);
+  const double dt = mDt;
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    mBreakBuf[t].clear();
+    mBondLaw->compute(P, B, mBondSplit[t], mBondSplit[t + 1], dt, mBuffers[t], mBreakBuf[t]);
+  }
+  std::swap(P.fx, mBuffers[0].fx); std::swap(P.fy, mBuffers[0].fy); std::swap(P.fz, mBuffers[0].fz);
+  std::swap(P.tx, mBuffers[0].tx); std::swap(P.ty, mBuffers[0].ty); std::swap(P.tz, mBuffers[0].tz);
+  for (int t = 0; t < T; ++t)
+    for (auto e : mBreakBuf[t]) {
+      e.time = mTime;
+      e.step = mStep;
+      mBreaks.push_back(e);
+    }
+  reduceBuffers();
+}
+
+void Simulation::reduceBuffers() {
+  const int T = mOptions.threads;
+  if (T == 1) return;
+  auto& P = mScene.particles;
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    for (std::int64_t k = mPartSplit[t]; k < mPartSplit[t + 1]; ++k) {
+      double a = P.fx[k], b = P.fy[k], c = P.fz[k], d = P.tx[k], e = P.ty[k], f = P.tz[k];
+      for (int u = 1; u < T; ++u) {
+        const ForceBuffer& fb = mBuffers[u];
+        a += fb.fx[k]; b += fb.fy[k]; c += fb.fz[k]; d += fb.tx[k]; e += fb.ty[k]; f += fb.tz[k];
+      }
+      P.fx[k] = a; P.fy[k] = b; P.fz[k] = c; P.tx[k] = d; P.ty[k] = e; P.tz[k] = f;
+    }
+  }
+}
+
+void Simulation::stageEffects() {
+  for (auto& e : mEffects)
+    if (e->enabled()) e->applyForces(*this);
+}
+
+void Simulation::stageExternal() {
+  for (auto& [name, hook] : mForceHooks) hook(*this);
+}
+
+double Simulation::integrateParallel(bool predict) {
+  IntegratorOptions o{mDt, mOptions.localDamping, mOptions.densityScaling};
+  const int T = mOptions.threads;
+  auto& P = mScene.particles;
+  if (T == 1) {
+    const Index n = static_cast<Index>(P.size());
+    return predict ? integratePredict(P, o, 0, n) : integrateCorrect(P, o, 0, n);
+  }
+  double w[64] = {0};
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num();
+    const double wt = predict ? integratePredict(P, o, mPartSplit[t], mPartSplit[t + 1])
+                              : integrateCorrect(P, o, mPartSplit[t], mPartSplit[t + 1]);
+    if (t < 64) w[t] = wt;
+  }
+  double work = 0;
+  for (int t = 0; t < std::min(T, 64); ++t) work += w[t];
+  return work;
+}
+
+void Simulation::stagePredict() {
+  mDampingWork += integrateParallel(true);
+  for (auto& wall : mScene.walls) {
+    wall.point += wall.velocity * mDt;
+    if (wall.kind == WallKind::Cylinder) {
+      wall.radius += wall.radialVelocity * mDt;
+      if (!(wall.radius > 0))
+        throw Error({ErrorKind::Unstable, "", "wall '" + wall.name + "'.radius", fmt(wall.radius),
+                     "servo/moving cylinder collapsed", "> 0"});
+    }
+  }
+}
+
+void Simulation::stageIntegrate() {
+  mDampingWork += integrateParallel(false);
+  for (auto& [name, hook] : mStepHooks) hook(*this);
+}
+
+void Simulation::stageWalls() {
+  for (std::size_t w = 0; w < mScene.walls.size(); ++w) {
+    Wall& wall = mScene.walls[w];
+    if (wall.servo.enabled) {
+      const double area = wall.servoArea();
+      const double sigma = mWallForces[w].normalForce / area;
+      double gain = wall.servo.gain;
+      if (gain <= 0) {
+        const double r = mScene.particles.empty() ? 1.0 : mScene.particles.radius[0];
+        const double kmin = mContactLaw->normalStiffness(r, r, 0.0, &wall);
+        gain = wall.servo.alpha * area / (std::max(mWallForces[w].stiffnessSum, kmin) * mDt);
+      }
+      double v = std::clamp(gain * (sigma - wall.servo.targetStress), -wall.servo.maxVelocity, wall.servo.maxVelocity);
+      if (wall.kind == WallKind::Cylinder) wall.radialVelocity = v;
+      else wall.velocity = -v * wall.normal;
+    }
+  }
+}
+
+void Simulation::stageCheck() {
+  if (mOptions.checkInterval <= 0 || (mStep + 1) % mOptions.checkInterval != 0) return;
+  const auto& P = mScene.particles;
+  const std::size_t n = P.size();
+  double ke = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double v2 = P.vx[k] * P.vx[k] + P.vy[k] * P.vy[k] + P.vz[k] * P.vz[k];
+    const double w2 = P.wx[k] * P.wx[k] + P.wy[k] * P.wy[k] + P.wz[k] * P.wz[k];
+    if (!std::isfinite(P.x[k] + P.y[k] + P.z[k] + v2 + w2)) {
+      std::ostringstream s;
+      s << "particle id " << P.id[k] << " (index " << k << ") has a non-finite state at t = " << mTime
+        << " s (step " << mStep << "); reduce the time step (now " << mDt << " s) or check stiffness/damping";
+      throw Error({ErrorKind::Unstable, "", "particle " + std::to_string(P.id[k]), "nan", s.str(), "finite"});
+    }
+    if (std::sqrt(v2) * mDt > 0.5 * P.radius[k]) {
+      std::ostringstream s;
+      s << "particle id " << P.id[k] << " moves " << std::sqrt(v2) * mDt / P.radius[k]
+        << " radii per step (|v| = " << std::sqrt(v2) << " m/s) at t = " << mTime
+        << " s: kinetic energy blow-up; reduce the time step or add damping";
+      throw Error({ErrorKind::Unstable, "", "particle " + std::to_string(P.id[k]), fmt(std::sqrt(v2)), s.str(),
+                   "|v| dt < 0.5 r"});
+    }
+    ke += 0.5 * P.mass[k] * v2;
+  }
+  if (mOptions.kineticLimit > 0 && ke > mOptions.kineticLimit) {
+    throw Error({ErrorKind::Unstable, "", "kinetic_energy", fmt(ke),
+                 "kinetic energy exceeds the limit at t = " + fmt(mTime) + " s: reduce the time step or add damping",
+                 "<= " + fmt(mOptions.kineticLimit) + " J"});
+  }
+  const auto& row = mNeighbors.rowStart();
+  const auto& J = mNeighbors.partner();
+  const double lim = mOptions.maxOverlapRatio;
+  for (std::size_t i = 0; i + 1 < row.size(); ++i)
+    for (auto k = row[i]; k < row[i + 1]; ++k) {
+      const std::size_t j = J[k];
+      const double dx = P.x[j] - P.x[i], dy = P.y[j] - P.y[i], dz = P.z[j] - P.z[i];
+      const double ov = P.radius[i] + P.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double rmin = std::min(P.radius[i], P.radius[j]);
+      if (ov > lim * rmin) {
+        std::ostringstream s;
+        s << "overlap of particles id " << P.id[i] << " and " << P.id[j] << " is " << ov / rmin
+          << " of the smaller radius at t = " << mTime << " s (limit " << lim
+          << "): the contact is too soft for the load or the time step too large; raise the stiffness, lower "
+             "the loading rate or the time step";
+        throw Error({ErrorKind::Unstable, "", "overlap", fmt(ov / rmin), s.str(), "<= " + fmt(lim)});
+      }
+    }
+  const auto& B = mScene.bonds;
+  for (std::size_t b = 0; b < B.size(); ++b)
+    if (!std::isfinite(B.fn[b] + B.fsx[b] + B.fsy[b] + B.fsz[b] + B.mn[b] + B.msx[b] + B.msy[b] + B.msz[b]))
+      throw Error({ErrorKind::Unstable, "", "bond " + std::to_string(b), "nan",
+                   "bond " + std::to_string(b) + " (particles id " + std::to_string(P.id[B.i[b]]) + ", " +
+                       std::to_string(P.id[B.j[b]]) + ") has a non-finite state; reduce the time step",
+                   "finite"});
+}
+
+void Simulation::stageRecord() {
+  for (auto& [rec, interval] : mRecorders)
+    if ((mStep + 1) % interval == 0) rec->record(*this);
+}
+
+std::vector<ContactInfo> Simulation::contacts() const {
+  std::vector<ContactInfo> out;
+  const auto& P = mScene.particles;
+  const auto& row = mNeighbors.rowStart();
+  const auto& J = mNeighbors.partner();
+  const auto& H = mNeighbors.history();
+  const double s = mOptions.densityScaling;
+  for (std::size_t i = 0; i + 1 < row.size(); ++i)
+    for (auto k = row[i]; k < row[i + 1]; ++k) {
+      const std::size_t j = J[k];
+      const Vec3 d = P.position(j) - P.position(i);
+      const double dist = d.norm(), ov = P.radius[i] + P.radius[j] - dist;
+      if (ov <= 0) continue;
+      ContactInput in;
+      in.normal = d / dist; in.overlap = ov; in.ra = P.radius[i]; in.rb = P.radius[j];
+      in.meff = s * P.mass[i] * P.mass[j] / (P.mass[i] + P.mass[j]);
+      in.vrel = Vec3::Zero(); in.wrel = Vec3::Zero(); in.dt = 0;
+      ContactHistory h = H[k];
+      ContactOutput o;
+      mContactLaw->compute(in, h, o);
+      ContactInfo c;
+      c.i = i; c.j = j; c.normal = in.normal; c.overlap = ov; c.force = o.force;
+      c.point = P.position(i) + (P.radius[i] - 0.5 * ov) * in.normal;
+      out.push_back(c);
+    }
+  const auto& wrow = mNeighbors.wallStart();
+  const auto& wp = mNeighbors.wallParticle();
+  const auto& WH = mNeighbors.wallHistory();
+  for (std::size_t w = 0; w + 1 < wrow.size() && w < mScene.walls.size(); ++w)
+    for (auto k = wrow[w]; k < wrow[w + 1]; ++k) {
+      const std::size_t i = wp[k];
+      double ov; Vec3 nn, cp;
+      if (!mScene.walls[w].distance(P.position(i), P.radius[i], 0, ov, nn, cp) || ov <= 0) continue;
+      ContactInput in;
+      in.normal = nn; in.overlap = ov; in.ra = 0; in.rb = P.radius[i]; in.meff = s * P.mass[i];
+      in.vrel = Vec3::Zero(); in.wrel = Vec3::Zero(); in.dt = 0; in.wall = &mScene.walls[w];
+      ContactHistory h = WH[k];
+      ContactOutput o;
+      mContactLaw->compute(in, h, o);
+      ContactInfo c;
+      c.i = i; c.wall = w; c.normal = nn; c.overlap = ov; c.force = o.force; c.point = cp;
+      out.push_back(c);
+    }
+  return out;
+}
+
+EnergyReport Simulation::energy() const {
+  EnergyReport e;
+  const auto& P = mScene.particles;
+  const Vec3 g = gravity();
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    e.kineticTranslational += 0.5 * P.mass[k] * (P.vx[k] * P.vx[k] + P.vy[k] * P.vy[k] + P.vz[k] * P.vz[k]);
+    e.kineticRotational += 0.5 * P.inertia[k] * (P.wx[k] * P.wx[k] + P.wy[k] * P.wy[k] + P.wz[k] * P.wz[k]);
+    e.gravitational -= P.mass[k] * g.dot(P.position(k));
+  }
+  const auto& row = mNeighbors.rowStart();
+  const auto& J = mNeighbors.partner();
+  const auto& H = mNeighbors.history();
+  for (std::size_t i = 0; i + 1 < row.size(); ++i)
+    for (auto k = row[i]; k < row[i + 1]; ++k) {
+      const std::size_t j = J[k];
+      const Vec3 d = P.position(j) - P.position(i);
+      const double dist = d.norm(), ov = P.radius[i] + P.radius[j] - dist;
+      if (ov <= 0) continue;
+      ContactInput in;
+      in.normal = d / dist; in.overlap = ov; in.ra = P.radius[i]; in.rb = P.radius[j];
+      e.contactStrain += mContactLaw->strainEnergy(in, H[k]);
+    }
+  const auto& wrow = mNeighbors.wallStart();
+  const auto& wp = mNeighbors.wallParticle();
+  const auto& WH = mNeighbors.wallHistory();
+  for (std::size_t w = 0; w + 1 < wrow.size() && w < mScene.walls.size(); ++w)
+    for (auto k = wrow[w]; k < wrow[w + 1]; ++k) {
+      const std::size_t i = wp[k];
+      double ov; Vec3 nn, cp;
+      if (!mScene.walls[w].distance(P.position(i), P.radius[i], 0, ov, nn, cp) || ov <= 0) continue;
+      ContactInput in;
+      in.normal = nn; in.overlap = ov; in.ra = 0; in.rb = P.radius[i]; in.wall = &mScene.walls[w];
+      e.contactStrain += mContactLaw->strainEnergy(in, WH[k]);
+    }
+  for (std::size_t b = 0; b < mScene.bonds.size(); ++b) e.bondStrain += mBondLaw->strainEnergy(mScene.bonds, b);
+  e.localDampingDissipated = mDampingWork;
+  return e;
+}
+
+void WallForceRecorder::record(const Simulation& sim) {
+  Row r;
+  r.time = sim.time();
+  r.step = sim.stepCount();
+  r.forces = sim.wallForces();
+  for (const auto& w : sim.scene().walls) {
+    r.points.push_back(w.point);
+    r.radii.push_back(w.radius);
+  }
+  mRows.push_back(std::move(r));
+}
+
+void EnergyRecorder::record(const Simulation& sim) { mRows.push_back({sim.time(), sim.stepCount(), sim.energy()}); }
+
+}  // namespace grainlab::dem

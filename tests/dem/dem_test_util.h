@@ -1,0 +1,55 @@
+// Helpers shared by the dem engine tests (header-only, test-local).
+#pragma once
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "grainlab/core/error.h"
+#include "grainlab/dem/registry.h"
+#include "grainlab/dem/simulation.h"
+
+namespace demtest {
+using namespace grainlab;
+using namespace grainlab::dem;
+
+inline double sphereMass(double r, double rho) { return rho * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
+inline std::unique_ptr<ContactLaw> linearLaw(double kn, double ks, double mu, double betaN = 0, double gammaN = 0) {
+  ParamSet p = Registry::instance().defaults(PluginKind::ContactLaw, "linear");
+  p.set("normal_stiffness", kn);
+  p.set("shear_stiffness", ks);
+  p.set("friction", mu);
+  p.set("normal_damping_ratio", betaN);
+  p.set("normal_gamma", gammaN);
+  return Registry::instance().makeContactLaw("linear", p);
+}
+
+inline std::unique_ptr<ContactLaw> hertzLaw(double E, double nu, double mu, double beta = 0) {
+  ParamSet p = Registry::instance().defaults(PluginKind::ContactLaw, "hertz");
+  p.set("shear_modulus", E / (2 * (1 + nu)));
+  p.set("poisson", nu);
+  p.set("friction", mu);
+  p.set("damping_ratio", beta);
+  return Registry::instance().makeContactLaw("hertz", p);
+}
+
+inline std::unique_ptr<Effect> gravityEffect(double g) {
+  ParamSet p = Registry::instance().defaults(PluginKind::Effect, "gravity");
+  p.set("g", g);
+  return Registry::instance().makeEffect("gravity", p);
+}
+
+inline SphereSpec sphere(Vec3 x, double r, double rho, Vec3 v = Vec3::Zero(), Vec3 w = Vec3::Zero()) {
+  SphereSpec s;
+  s.position = x; s.radius = r; s.density = rho; s.velocity = v; s.angularVelocity = w;
+  return s;
+}
+
+inline SimulationOptions opts(double dt, int threads = 1) {
+  SimulationOptions o;
+  o.timestep = dt;
+  o.threads = threads;
+  o.forceTimestep = false;
+  return o;
+}
+}  // namespace demtest
