@@ -288,7 +288,9 @@ Experiment readExperiment(const std::string& folder, const ExperimentReadOptions
     requireBundlePath(file, pre + ".file", manifest);
     double strain = jsonNumber(sc[k], "axial_strain", manifest, pre);
     const std::string p = (fs::path(folder) / file).string();
-    if (!fs::is_regular_file(p)) throwIo(p, fmt::format("scan file named in experiment.json ({}.file) is missing", pre));
+    const bool needed = k == 0 || options.loadLaterScans || options.requireLaterScans;
+    if (needed && !fs::is_regular_file(p))
+      throwIo(p, fmt::format("scan file named in experiment.json ({}.file) is missing", pre));
     Scan s;
     if (k == 0 || options.loadLaterScans) s = readScan(p, options);
     s.file = file;

@@ -82,6 +82,8 @@ const std::vector<std::string>& knownCurveColumns();
 
 struct ExperimentReadOptions {
   bool loadLaterScans = true;   ///< false: read only scan_000 (later scans listed, not loaded)
+  bool requireLaterScans = true;  ///< with loadLaterScans = false: false accepts listed later scans that
+                                  ///< do not exist (a simulation only needs their strains)
   double quaternionTolerance = 1e-3;  ///< | |q| - 1 | allowed
 };
 

@@ -1,0 +1,179 @@
+#include "grainlab/dem/specimen.h"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <random>
+
+#include "grainlab/core/error.h"
+#include "grainlab/dem/bond_law.h"
+#include "grainlab/packing/hcp.h"
+#include "grainlab/packing/shape.h"
+
+namespace grainlab::dem {
+
+namespace {
+double sphereVolume(double r) { return 4.0 / 3.0 * M_PI * r * r * r; }
+}  // namespace
+
+double voidRatio(const std::vector<double>& radii, double containerVolume) {
+  if (radii.empty()) throwValue({}, "radii", "0", "no grains", "at least one grain");
+  double vs = 0;
+  for (double r : radii) vs += sphereVolume(r);
+  return (containerVolume - vs) / vs;
+}
+
+std::vector<double> radiiForVoidRatio(const std::vector<double>& radii, double containerVolume, double target,
+                                      double* scale) {
+  requireFinite(target, "specimen.target_void_ratio");
+  if (!(target > 0)) throwValue({}, "specimen.target_void_ratio", fmt::format("{}", target), "must be positive", "> 0");
+  if (!(containerVolume > 0)) throwValue({}, "specimen volume", fmt::format("{}", containerVolume), "must be positive", "> 0 m^3");
+  double vs = 0;
+  for (double r : radii) vs += sphereVolume(r);
+  if (!(vs > 0)) throwValue({}, "radii", "0", "no solid volume", "positive radii");
+  double s = std::cbrt(containerVolume / ((1.0 + target) * vs));
+  std::vector<double> out(radii);
+  for (double& r : out) r *= s;
+  if (scale) *scale = s;
+  return out;
+}
+
+Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const SpecimenOptions& o) {
+  if (scan.size() == 0) throwValue(scan.file, "grains", "0", "scan has no grains", "at least one grain");
+  if (!(o.density > 0)) throwValue({}, "density", fmt::format("{}", o.density), "must be positive", "> 0 kg/m^3");
+  Specimen sp;
+  sp.agglomerates = o.agglomerates;
+  std::vector<double> radii = scan.radii;
+  if (o.targetVoidRatio > 0) radii = radiiForVoidRatio(scan.radii, geometry.volume(), o.targetVoidRatio, &sp.radiusScale);
+  std::mt19937_64 rng(o.seed);
+  std::int64_t nextId = 0;
+  for (std::size_t g = 0; g < scan.size(); ++g) {
+    const double R = radii[g];
+    const Vec3 c = scan.positions[g];
+    sp.grainIds.push_back(scan.ids[g]);
+    sp.grainRadius.push_back(R);
+    std::vector<std::int64_t> mem;
+    const auto gi = static_cast<std::int32_t>(g);
+    if (!o.agglomerates) {
+      SphereSpec s;
+      s.position = c;
+      s.radius = R;
+      s.density = o.density;
+      s.agglomerate = -1;
+      s.id = nextId;
+      sp.scene.particles.add(s);
+      mem.push_back(nextId++);
+      sp.grainOfParticleId.push_back(gi);
+      sp.initialBonds.push_back(0);
+    } else {
+      packing::HcpOptions h;
+      h.radius = o.subRadius > 0 ? o.subRadius : R / 4.0;
+      h.orientation = packing::Orientation::Fixed;
+      // a random lattice orientation per grain (uniform random rotation, seeded)
+      std::normal_distribution<double> nd(0.0, 1.0);
+      Quat q(nd(rng), nd(rng), nd(rng), nd(rng));
+      q.normalize();
+      h.rotation = q;
+      h.computeFidelity = false;
+      h.bondRadiusMultiplier = o.bondTemplate.radiusMultiplier;
+      // sub-sphere centres inside R - r: the envelope stays within the grain sphere, so grains that
+      // touch in the scan do not start with deep sub-sphere overlaps
+      if (!(R - h.radius > 0.5 * h.radius))
+        throwValue({}, "specimen.sub_radius", fmt::format("{}", h.radius),
+                   fmt::format("sub-sphere too large for grain {} (radius {:.4g} m)", scan.ids[g], R), "< 2/3 of the grain radius");
+      packing::Agglomerate a = packing::packHcp(packing::sphereShape(R - h.radius, c), h);
+      if (a.size() == 0)
+        throwValue({}, "specimen.sub_radius", fmt::format("{}", h.radius),
+                   fmt::format("no sub-sphere fits grain {} (radius {:.4g} m)", scan.ids[g], R), "a smaller sub-sphere radius");
+      double vsum = 0;
+      for (double r : a.radii) vsum += sphereVolume(r);
+      const double dens = o.density * sphereVolume(R) / vsum;  // agglomerate mass = grain mass
+      const Index first = static_cast<Index>(sp.scene.particles.size());
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        SphereSpec s;
+        s.position = a.centers[k];
+        s.radius = a.radii[k];
+        s.density = dens;
+        s.agglomerate = gi;
+        s.id = nextId;
+        sp.scene.particles.add(s);
+        mem.push_back(nextId++);
+        sp.grainOfParticleId.push_back(gi);
+      }
+      for (const auto& b : a.bonds) {
+        BondSpec s = o.bondTemplate;
+        s.i = first + b.i;
+        s.j = first + b.j;
+        s.radiusMultiplier = b.radiusMultiplier;
+        s.agglomerate = gi;
+        if (o.bondModulus > 0) {
+          s.kn = bondStiffnessFromModulus(o.bondModulus, a.radii[b.i], a.radii[b.j]);
+          s.ks = s.kn / o.bondStiffnessRatio;
+        }
+        sp.scene.bonds.add(s, sp.scene.particles);
+      }
+      sp.initialBonds.push_back(a.bonds.size());
+    }
+    sp.members.push_back(std::move(mem));
+  }
+  if (o.agglomerates)
+    assignAgglomerateStrengths(sp.scene.bonds, o.tensileMean, o.tensileSd, o.shearMean, o.shearSd, o.seed);
+  return sp;
+}
+
+Specimen specimenFromAgglomerates(const std::vector<packing::Agglomerate>& aggs, const std::vector<std::int64_t>& ids,
+                                  const SpecimenOptions& o) {
+  if (aggs.empty()) throwValue({}, "agglomerates", "0", "no agglomerates", "at least one");
+  if (!ids.empty() && ids.size() != aggs.size())
+    throwValue({}, "ids", std::to_string(ids.size()), "one id per agglomerate needed", std::to_string(aggs.size()));
+  if (!(o.density > 0)) throwValue({}, "density", fmt::format("{}", o.density), "must be positive", "> 0 kg/m^3");
+  Specimen sp;
+  sp.agglomerates = true;
+  std::int64_t nextId = 0;
+  for (std::size_t g = 0; g < aggs.size(); ++g) {
+    const packing::Agglomerate& a = aggs[g];
+    if (a.size() == 0 || a.radii.size() != a.size())
+      throwValue({}, fmt::format("agglomerates[{}]", g), std::to_string(a.size()), "empty or inconsistent agglomerate",
+                 "spheres with radii");
+    const auto gi = static_cast<std::int32_t>(g);
+    std::int64_t id = !ids.empty() ? ids[g] : (a.grainId >= 0 ? a.grainId : static_cast<std::int64_t>(g));
+    sp.grainIds.push_back(id);
+    double vs = 0;
+    for (double r : a.radii) vs += sphereVolume(r);
+    const double vg = a.fidelity.grainVolume > 0 ? a.fidelity.grainVolume : vs;
+    sp.grainRadius.push_back(std::cbrt(3.0 * vg / (4.0 * M_PI)));
+    const double dens = o.density * (a.fidelity.densityFactor > 0 ? a.fidelity.densityFactor : 1.0);
+    std::vector<std::int64_t> mem;
+    const Index first = static_cast<Index>(sp.scene.particles.size());
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      SphereSpec s;
+      s.position = a.centers[k];
+      s.radius = a.radii[k];
+      s.density = dens;
+      s.agglomerate = gi;
+      s.id = nextId;
+      sp.scene.particles.add(s);
+      mem.push_back(nextId++);
+      sp.grainOfParticleId.push_back(gi);
+    }
+    for (const auto& b : a.bonds) {
+      if (b.i < 0 || b.j < 0 || static_cast<std::size_t>(b.i) >= a.size() || static_cast<std::size_t>(b.j) >= a.size())
+        throwValue({}, fmt::format("agglomerates[{}].bonds", g), fmt::format("{},{}", b.i, b.j), "bond index outside the agglomerate");
+      BondSpec s = o.bondTemplate;
+      s.i = first + b.i;
+      s.j = first + b.j;
+      s.radiusMultiplier = b.radiusMultiplier;
+      s.agglomerate = gi;
+      if (o.bondModulus > 0) {
+        s.kn = bondStiffnessFromModulus(o.bondModulus, a.radii[b.i], a.radii[b.j]);
+        s.ks = s.kn / o.bondStiffnessRatio;
+      }
+      sp.scene.bonds.add(s, sp.scene.particles);
+    }
+    sp.initialBonds.push_back(a.bonds.size());
+    sp.members.push_back(std::move(mem));
+  }
+  assignAgglomerateStrengths(sp.scene.bonds, o.tensileMean, o.tensileSd, o.shearMean, o.shearSd, o.seed);
+  return sp;
+}
+
+}  // namespace grainlab::dem
