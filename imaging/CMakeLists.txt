@@ -1,9 +1,15 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(SOURCES)
-  grainlab_module(NAME imaging SOURCES ${SOURCES} PUBLIC_DEPS grainlab::core grainlab::io)
+  grainlab_module(NAME imaging SOURCES ${SOURCES} PUBLIC_DEPS grainlab::core grainlab::io
+                  PRIVATE_DEPS OpenMP::OpenMP_CXX TBB::tbb)
 else()
   add_library(grainlab_imaging INTERFACE)
   add_library(grainlab::imaging ALIAS grainlab_imaging)
   target_include_directories(grainlab_imaging INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(grainlab_imaging INTERFACE grainlab::core grainlab::io)
+endif()
+# Benchmark (not built by default): cmake --build <dir> --target bench_imaging_pipeline
+if(SOURCES)
+  add_executable(bench_imaging_pipeline EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/imaging/bench_imaging.cpp)
+  target_link_libraries(bench_imaging_pipeline PRIVATE grainlab::imaging)
 endif()

@@ -5,6 +5,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "grainlab/core/volume.h"
@@ -33,9 +34,19 @@ Histogram histogram(const Volume<float>& v, int bins = 256);
 /// Otsu threshold (maximum between-class variance). A constant volume gives its value.
 double otsuThreshold(const Histogram& h);
 double otsuThreshold(const Volume<float>& v, int bins = 256);
+/// Iterative intermeans (Ridler & Calvard 1978) threshold started from `start`: t = (mean below t
+/// + mean above t) / 2. For two phases with partial-volume edges this puts the threshold at the
+/// 50 % level between the phase means, i.e. on the true surface, whatever the phase proportions
+/// (Otsu moves towards the smaller phase).
+double intermeansThreshold(const Histogram& h, double start);
 /// Multi-level Otsu: `classes - 1` thresholds maximising the between-class variance (exhaustive
 /// dynamic programming over the histogram, classes 2..5).
 std::vector<double> multiOtsuThresholds(const Histogram& h, int classes);
+
+/// Grey levels of the two phases: medians of the pore (label 0) and grain (label > 0) voxels whose
+/// axis neighbours up to `depth` voxels away are in the same phase (interiors, free of the
+/// partial-volume / blur edge). Returns {pore, grain}; NaN for a phase without interior voxels.
+std::pair<double, double> phaseLevels(const Volume<float>& grey, const LabelVolume& labels, int depth = 3);
 
 /// mask = v > t (or v < t when `above` is false).
 Mask threshold(const Volume<float>& v, double t, bool above = true);

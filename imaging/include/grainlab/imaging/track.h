@@ -1,0 +1,66 @@
+/// @file track.h
+/// @brief Grain tracking between two scans: matching, translation and rotation, lost grains and
+/// fracture (one grain of scan k -> >= 2 labels of scan k+1).
+///
+/// 1. Both label volumes are measured (centroids, volumes, inertia axes).
+/// 2. A global displacement is estimated as the median displacement of mutual nearest neighbours of
+///    similar volume, refined once; each grain is then matched to the scan-1 grain minimising
+///    |d - d_global| / r + |dV| / V + axis-shape difference within `searchRadius`, one-to-one
+///    (greedy in increasing cost), |dV| / V <= volumeTolerance.
+/// 3. Rotation: inertia axes of both grains, over the 4 proper sign combinations, the smallest
+///    rotation; unreliable for nearly equal principal moments (spheres), then identity.
+/// 4. Refinement (default): rigid registration of the grain sub-volume (grain voxels and a 2-voxel
+///    pore shell) of scan 0 onto scan 1 by Gauss-Newton on the grey values (trilinear, 6 parameters),
+///    or on Gaussian-smoothed label indicators without grey volumes.
+/// 5. Fracture: an unmatched scan-0 grain whose displaced footprint holds >= fragmentMinOverlap of
+///    each of >= 2 unmatched scan-1 labels is reported fractured with those fragments.
+#pragma once
+#include <vector>
+
+#include "grainlab/core/csv.h"
+#include "grainlab/core/volume.h"
+
+namespace grainlab::imaging {
+
+struct TrackOptions {
+  double searchRadius = 12.0;     ///< voxels: max deviation of a grain's displacement from the global one
+  double volumeTolerance = 0.25;  ///< max relative volume change of a match
+  bool refine = true;             ///< rigid registration of each grain's sub-volume
+  int registrationIterations = 30;
+  bool robust = true;             ///< Tukey biweights in the registration (neighbours near contacts are outliers)
+  double registrationSigma = 1.0; ///< voxels: Gaussian pre-smoothing of the grey volumes for registration
+  double anisotropyMin = 0.04;    ///< min relative gap between principal moments for a reliable axis-based rotation
+  double fragmentMinOverlap = 0.5;  ///< fraction of a fragment inside the parent's displaced footprint
+};
+
+struct GrainTrack {
+  int id0 = 0;                     ///< scan-0 label
+  int id1 = 0;                     ///< scan-1 label (0 = lost or fractured)
+  Vec3 translation = Vec3::Zero(); ///< m: displacement of the scan-0 centroid
+  Quat rotation = Quat::Identity();///< rotation about the centroid (scan 0 -> scan 1)
+  double rotationDeg = 0.0;
+  bool rotationReliable = false;   ///< false for nearly isotropic grains without grey registration
+  double cost = 0.0;
+  double residual = 0.0;           ///< registration RMS residual (grey units; 0 without refinement)
+  bool fractured = false;
+  std::vector<int> fragments;      ///< scan-1 labels of the fragments
+  std::vector<double> fragmentVolumes;  ///< m^3
+};
+
+struct TrackResult {
+  std::vector<GrainTrack> tracks;  ///< one per scan-0 grain, sorted by id0
+  std::vector<int> lost;           ///< scan-0 ids neither matched nor fractured
+  std::vector<int> appeared;       ///< scan-1 ids not matched and not fragments
+  Vec3 globalTranslation = Vec3::Zero();  ///< m
+};
+
+/// Tracks scan-0 grains into scan 1. Label volumes must have the same voxel size (Value error).
+/// Grey volumes (optional, same dims as their labels) improve the registration.
+TrackResult trackGrains(const LabelVolume& labels0, const LabelVolume& labels1, const TrackOptions& options = {},
+                        const Volume<float>* grey0 = nullptr, const Volume<float>* grey1 = nullptr);
+
+/// tracks.csv: id0, id1, dx, dy, dz (m), rotation_deg, qw, qx, qy, qz, rotation_reliable, cost,
+/// residual, fractured, fragment_count, fragment_volume_sum (m^3).
+Table trackTable(const TrackResult& r);
+
+}  // namespace grainlab::imaging
