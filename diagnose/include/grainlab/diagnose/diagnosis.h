@@ -1,0 +1,133 @@
+/// @file diagnosis.h
+/// @brief The diagnose pipeline: calibrate the baseline, score every observable, locate the
+/// mismatch, rank candidate effects by the misfit they are predicted to remove, add and fit the
+/// best jointly, keep an effect only if it earns it, and report before/after.
+///
+/// Selection rule (stated in every diagnosis.json "selection"): an effect is kept when
+///   ΔBIC = BIC(without) − BIC(with) > bicThreshold  (default 10, "very strong", Kass & Raftery 1995)
+///   with BIC = Σ_o n_eff,o ln(RSS_o / n_o) + k ln(Σ_o n_eff,o),  n_eff,o = n_o (1−ρ_o)/(1+ρ_o)
+///   (ρ_o = lag-1 autocorrelation of the calibrated baseline's residual on o, clamped to [0, 0.95]),
+/// AND, fitted on the first (1 − heldOutFraction) of the strain range only, it lowers the misfit
+/// of the held-out rest (later curve samples and later scans) by at least the factor heldOutGain.
+#pragma once
+#include <set>
+#include <string>
+#include <vector>
+
+#include "grainlab/core/json.h"
+#include "grainlab/diagnose/effects.h"
+#include "grainlab/diagnose/misfit.h"
+#include "grainlab/diagnose/model_file.h"
+#include "grainlab/diagnose/observables.h"
+#include "grainlab/diagnose/simulator.h"
+
+namespace grainlab::diagnose {
+
+struct DiagnoseOptions {
+  double budgetMinutes = 15.0;
+  int threads = 0;               ///< 0 = hardware concurrency
+  double bicThreshold = 10.0;
+  double heldOutFraction = 0.3;
+  double heldOutGain = 0.9;      ///< held-out misfit must drop below this × baseline's
+  double severityThreshold = 3.0;
+  double minPredictedGain = 0.1; ///< score test: predicted fraction of RSS removed to try a fit
+  int maxEffects = 3;
+  int maxFitEvaluations = 400;
+  int screenFitEvaluations = 60; ///< short joint fit per candidate when ranking (0 = probe grid only)
+  int refineIterations = 3;      ///< Levenberg–Marquardt iterations of the high-fidelity stage
+  double refineStep = 0.03;      ///< finite-difference step (normalised coordinates) of that stage
+  MisfitOptions misfit;
+  ObservableOptions observables;
+};
+
+struct FitResult {
+  ModelState state;
+  std::vector<std::string> fitted;           ///< names of fitted parameters
+  std::map<std::string, double> sigma;       ///< 1-σ (Gauss–Newton / Laplace)
+  MisfitResult misfit;
+  double bic = 0;
+  int evaluations = 0;
+};
+
+struct CandidateScore {
+  std::string name;
+  double predictedGain = 0;   ///< fraction of the mismatch RSS the effect is predicted to remove
+  double alignment = 0;       ///< cosine between its signature and the residual (after projecting out baseline)
+  std::string reason;
+  bool testable = true;
+  bool tried = false;
+  bool kept = false;
+  double deltaBic = 0;
+  double heldOutBefore = 0, heldOutAfter = 0;
+  double misfitBefore = 0, misfitAfter = 0;
+  ParameterVector fittedParameters;
+  std::string selection;      ///< the rule and numbers, in words
+};
+
+struct MissingPhysics {
+  std::string name;
+  ParameterVector parameters;
+  std::map<std::string, double> sigma;
+  std::string evidence;
+  double misfitBefore = 0, misfitAfter = 0;
+  std::string selection;
+};
+
+/// Second stage: the selected model re-fitted with a high-fidelity forward model (grainlab's DEM).
+struct Refinement {
+  bool attempted = false;
+  bool completed = false;
+  std::string simulator;
+  FitResult baseline;          ///< baseline calibrated with the high-fidelity model
+  FitResult final;             ///< baseline + kept effects, jointly re-fitted
+  std::vector<Mismatch> mismatches;  ///< located with the high-fidelity baseline
+  double deltaBic = 0;         ///< BIC(baseline) − BIC(final) with the high-fidelity misfits
+  bool confirmed = true;       ///< ΔBIC > threshold (or nothing to confirm)
+  int simulations = 0;
+  double seconds = 0;
+  std::string note;
+  ObservableSet baselineObs, finalObs;
+  std::set<std::string> compared;
+};
+
+struct Diagnosis {
+  std::string experimentDir;
+  std::string simulator;
+  std::string modelSource;
+  TestSetup setup;
+  std::set<std::string> compared;        ///< observables compared
+  std::set<std::string> notCompared;     ///< in the recording but not predicted by the simulator
+  FitResult baseline;
+  std::vector<Mismatch> mismatches;
+  std::vector<CandidateScore> ranking;   ///< first round, best first
+  std::vector<std::vector<CandidateScore>> rounds;
+  std::vector<MissingPhysics> missing;
+  FitResult final;
+  ObservableSet recorded, baselineObs, finalObs;
+  Refinement refinement;                 ///< high-fidelity stage (when a second forward model is given)
+  /// When the high-fidelity stage ran, baseline/final/mismatches/compared above are its results and
+  /// the screening (first forward model) results move here.
+  bool refined = false;
+  std::string screeningSimulator;
+  FitResult screeningBaseline, screeningFinal;
+  std::vector<Mismatch> screeningMismatches;
+  std::set<std::string> screeningCompared;
+  std::string summary;                   ///< the plain-words paragraph
+  double runtimeSeconds = 0;
+  int simulations = 0, cacheHits = 0, threads = 1;
+  bool budgetExhausted = false;
+};
+
+/// Runs the whole diagnosis of `rec` with forward model `sim`, starting from `model`. When `refine`
+/// is given (e.g. grainlab's DEM with the cheap column model as `sim`), the screening result is
+/// re-fitted with it: stiffness rescaled from one run, then Levenberg–Marquardt on the stiffness
+/// and the kept effects' parameters; baseline and final misfits, the located mismatches and the
+/// reported parameters then come from `refine`, and an effect is confirmed only if the ΔBIC rule
+/// also holds there.
+Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& model, const DiagnoseOptions& opt,
+                   const Simulator* refine = nullptr);
+
+/// The diagnosis.json document (format "grainlab-diagnosis/1").
+Json diagnosisJson(const Diagnosis& d);
+
+}  // namespace grainlab::diagnose

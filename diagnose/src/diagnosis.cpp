@@ -1,0 +1,702 @@
+#include "grainlab/diagnose/diagnosis.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "grainlab/core/error.h"
+#include "grainlab/diagnose/optimiser.h"
+
+#include <Eigen/Dense>
+
+namespace grainlab::diagnose {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct FitParam {
+  std::string name;
+  Bound bound;
+};
+
+struct Context {
+  const Recording& rec;
+  const Simulator& sim;
+  const DiagnoseOptions& opt;
+  Evaluator ev;
+  ObservableSet recObs;
+  std::map<std::string, double> scales;
+  std::set<std::string> use;
+  Clock::time_point deadline;
+  bool exhausted = false;
+  double strainMax = 0;
+
+  Context(const Recording& r, const Simulator& s, const DiagnoseOptions& o)
+      : rec(r), sim(s), opt(o), ev(s, o.threads) {}
+
+  bool timeLeft() {
+    if (Clock::now() > deadline) exhausted = true;
+    return !exhausted;
+  }
+  double secondsPerRun = 0;  ///< running mean wall time of one new simulation (for budget checks)
+  int timedRuns = 0;
+  /// False when a batch of `runs` new simulations would not finish before the deadline.
+  bool affords(int runs) {
+    if (!timeLeft()) return false;
+    if (timedRuns == 0) return true;
+    int waves = (runs + ev.threads() - 1) / ev.threads();
+    bool ok = Clock::now() + std::chrono::milliseconds(static_cast<long long>(1000 * waves * secondsPerRun)) < deadline;
+    if (!ok) exhausted = true;
+    return ok;
+  }
+  std::vector<MisfitResult> misfits(const std::vector<ModelState>& states, const MisfitOptions& mo) {
+    const int before = ev.simulations();
+    const auto t0 = Clock::now();
+    auto recs = ev.runMany(states);
+    const int fresh = ev.simulations() - before;
+    if (fresh > 0) {
+      int waves = (fresh + ev.threads() - 1) / ev.threads();
+      double per = std::chrono::duration<double>(Clock::now() - t0).count() / waves;
+      secondsPerRun = (secondsPerRun * timedRuns + per * fresh) / (timedRuns + fresh);
+      timedRuns += fresh;
+    }
+    std::vector<MisfitResult> out;
+    for (auto& r : recs) out.push_back(computeMisfit(recObs, extractObservables(*r, opt.observables, &rec), scales, use, mo));
+    return out;
+  }
+  MisfitResult misfit(const ModelState& s, const MisfitOptions& mo) { return misfits({s}, mo).front(); }
+  ObservableSet observables(const ModelState& s) { return extractObservables(*ev.run(s), opt.observables, &rec); }
+};
+
+ModelState withValues(ModelState s, const std::vector<FitParam>& p, const std::vector<double>& x) {
+  for (std::size_t i = 0; i < p.size(); ++i) s.params[p[i].name] = x[i];
+  return s;
+}
+
+FitResult fit(Context& c, const ModelState& start, const std::vector<FitParam>& params, const MisfitOptions& mo, int maxEval,
+              bool covariance) {
+  FitResult fr;
+  std::vector<Bound> bounds;
+  std::vector<double> x0;
+  for (const auto& p : params) {
+    bounds.push_back(p.bound);
+    auto it = start.params.find(p.name);
+    double v = it == start.params.end() ? 0.5 * (p.bound.lo + p.bound.hi) : it->second;
+    x0.push_back(std::clamp(v, p.bound.lo, p.bound.hi));
+    fr.fitted.push_back(p.name);
+  }
+  BatchObjective f = [&](const std::vector<std::vector<double>>& xs) {
+    std::vector<ModelState> st;
+    for (auto& x : xs) st.push_back(withValues(start, params, x));
+    std::vector<double> v;
+    if (!c.timeLeft()) {  // budget spent: stop the search by flat values
+      for (std::size_t i = 0; i < xs.size(); ++i) v.push_back(std::numeric_limits<double>::max());
+      return v;
+    }
+    for (auto& m : c.misfits(st, mo)) v.push_back(m.total);
+    return v;
+  };
+  NelderMeadOptions no;
+  no.maxEvaluations = maxEval;
+  OptimResult o = nelderMead(f, x0, bounds, no);
+  fr.state = withValues(start, params, o.x);
+  fr.evaluations = o.evaluations;
+  fr.misfit = c.misfit(fr.state, mo);
+  if (covariance && !params.empty()) {
+    BatchResidual r = [&](const std::vector<std::vector<double>>& xs) {
+      std::vector<ModelState> st;
+      for (auto& x : xs) st.push_back(withValues(start, params, x));
+      std::vector<std::vector<double>> out;
+      for (auto& m : c.misfits(st, mo)) out.push_back(m.stacked());
+      return out;
+    };
+    Covariance cv = gaussNewtonCovariance(r, o.x, bounds);
+    for (std::size_t i = 0; i < params.size(); ++i) fr.sigma[params[i].name] = cv.sigma[i];
+  }
+  return fr;
+}
+
+/// n_eff per observable from a residual set (lag-1 autocorrelation, clamped).
+std::map<std::string, double> effectiveSizes(const MisfitResult& m) {
+  std::map<std::string, double> ne;
+  for (const auto& [n, o] : m.per) {
+    double rho = std::clamp(o.lag1, 0.0, 0.95);
+    ne[n] = std::max(1.0, o.n * (1 - rho) / (1 + rho));
+  }
+  return ne;
+}
+
+double bic(const MisfitResult& m, const std::map<std::string, double>& ne, int k) {
+  double b = 0, N = 0;
+  for (const auto& [n, o] : m.per) {
+    double w = ne.count(n) ? ne.at(n) : o.n;
+    b += w * std::log(std::max(o.rss / std::max(1, o.n), 1e-12));
+    N += w;
+  }
+  return b + k * std::log(std::max(N, 2.0));
+}
+
+std::vector<FitParam> baselineFitParams(const Simulator& sim, const UserModel& model) {
+  std::vector<FitParam> p;
+  for (const auto& [name, r] : sim.baselineParameters()) {
+    if (model.fixed.count(name)) continue;
+    Bound b{r.lo, r.hi, r.logScale};
+    if (auto it = model.ranges.find(name); it != model.ranges.end()) {
+      b.lo = it->second.first, b.hi = it->second.second;
+      if (b.logScale && b.lo <= 0) b.logScale = false;
+    }
+    p.push_back({name, b});
+  }
+  return p;
+}
+
+std::vector<FitParam> effectFitParams(const EffectCandidate& e) {
+  std::vector<FitParam> p;
+  for (const auto& ep : e.parameters)
+    if (ep.fitted) p.push_back({ep.name, {ep.lo, ep.hi, ep.logScale}});
+  return p;
+}
+
+ModelState addEffect(ModelState s, const EffectCandidate& e) {
+  s.effects.insert(e.name);
+  for (const auto& ep : e.parameters)
+    if (!s.params.count(ep.name)) s.params[ep.name] = ep.initial;
+  return s;
+}
+
+std::string fmtNum(double v) { return fmt::format("{:.4g}", v); }
+
+std::string describeMismatch(const Mismatch& m) {
+  return fmt::format("{} ({}, strain {:.3g}–{:.3g}): severity {:.1f}, model {} than recorded", m.observable, m.where, m.strainLo,
+                     m.strainHi, m.severity, m.meanResidual > 0 ? "higher" : "lower");
+}
+
+
+bool isStiffness(const std::string& n) { return n == "normal_stiffness" || n == "contact_modulus" || n == "shear_modulus"; }
+
+double toUnit(double x, const Bound& b) {
+  return b.logScale ? (std::log(x) - std::log(b.lo)) / (std::log(b.hi) - std::log(b.lo)) : (x - b.lo) / (b.hi - b.lo);
+}
+double fromUnit(double u, const Bound& b) {
+  u = std::clamp(u, 0.0, 1.0);
+  return b.logScale ? std::exp(std::log(b.lo) + u * (std::log(b.hi) - std::log(b.lo))) : b.lo + u * (b.hi - b.lo);
+}
+
+/// High-fidelity fit: stiffness rescaled from one run (stresses of a strain-controlled test scale
+/// with the contact stiffness), then Levenberg–Marquardt with forward differences, each iteration's
+/// k perturbed runs and two trial steps (λ, 10λ) run in parallel.
+FitResult refineFit(Context& h, ModelState s, const std::vector<FitParam>& params, int iterations, double step) {
+  FitResult fr;
+  for (auto& p : params) fr.fitted.push_back(p.name);
+  const double emax = h.strainMax;
+  auto stressRatio = [&](const ObservableSet& so) {
+    const Observable& R = h.recObs.at("axial_stress");
+    const Observable& S = so.at("axial_stress");
+    std::vector<double> r;
+    for (std::size_t i = 0; i < R.y.size(); ++i)
+      if (R.strain[i] > 0.25 * emax && S.y[i] > 0 && R.y[i] > 0) r.push_back(R.y[i] / S.y[i]);
+    if (r.empty()) return 1.0;
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    return r[r.size() / 2];
+  };
+  if (h.recObs.count("axial_stress")) {
+    for (auto& p : params)
+      if (isStiffness(p.name) && s.params.count(p.name)) {
+        double ratio = stressRatio(h.observables(s));
+        s.params[p.name] = std::clamp(s.params[p.name] * ratio, p.bound.lo, p.bound.hi);
+        break;
+      }
+  }
+  const std::size_t k = params.size();
+  std::vector<double> u(k);
+  for (std::size_t i = 0; i < k; ++i) u[i] = std::clamp(toUnit(s.params[params[i].name], params[i].bound), 0.0, 1.0);
+  auto stateAt = [&](const std::vector<double>& uu) {
+    ModelState t = s;
+    for (std::size_t i = 0; i < k; ++i) t.params[params[i].name] = fromUnit(uu[i], params[i].bound);
+    return t;
+  };
+  MisfitOptions full = h.opt.misfit;
+  MisfitResult cur = h.misfit(stateAt(u), full);
+  fr.evaluations = 1;
+  double lambda = 1e-2;
+  Eigen::MatrixXd Jlast;
+  for (int it = 0; it < iterations && k > 0 && h.affords(static_cast<int>(k) + 2); ++it) {
+    std::vector<ModelState> pts;
+    std::vector<double> hs(k);
+    for (std::size_t i = 0; i < k; ++i) {
+      auto up = u;
+      hs[i] = u[i] + step <= 1.0 ? step : -step;
+      up[i] += hs[i];
+      pts.push_back(stateAt(up));
+    }
+    auto ms = h.misfits(pts, full);
+    fr.evaluations += static_cast<int>(k);
+    const auto r0 = cur.stacked();
+    Eigen::VectorXd r = Eigen::Map<const Eigen::VectorXd>(r0.data(), r0.size());
+    Eigen::MatrixXd J(r.size(), k);
+    for (std::size_t i = 0; i < k; ++i) {
+      auto ri = ms[i].stacked();
+      if (ri.size() != r0.size()) throw Error(ErrorKind::Numerical, "high-fidelity residual vectors changed size between runs");
+      for (Eigen::Index j = 0; j < r.size(); ++j) J(j, i) = (ri[j] - r0[j]) / hs[i];
+    }
+    Jlast = J;
+    Eigen::MatrixXd A = J.transpose() * J;
+    Eigen::VectorXd g = J.transpose() * r;
+    std::vector<ModelState> trials;
+    std::vector<std::vector<double>> tu;
+    for (double lam : {lambda, 10 * lambda}) {
+      Eigen::MatrixXd M = A;
+      for (std::size_t i = 0; i < k; ++i) M(i, i) += lam * A(i, i) + 1e-12;
+      Eigen::VectorXd dx = M.ldlt().solve(-g);
+      auto un = u;
+      for (std::size_t i = 0; i < k; ++i) un[i] = std::clamp(u[i] + dx(i), 0.0, 1.0);
+      tu.push_back(un);
+      trials.push_back(stateAt(un));
+    }
+    auto tm = h.misfits(trials, full);
+    fr.evaluations += 2;
+    int best = tm[0].total <= tm[1].total ? 0 : 1;
+    if (tm[best].total < cur.total) {
+      u = tu[best];
+      cur = tm[best];
+      lambda = (best == 0 ? lambda : 10 * lambda) / 3;
+    } else {
+      lambda *= 100;
+    }
+  }
+  fr.state = stateAt(u);
+  fr.misfit = cur;
+  if (Jlast.size() > 0) {  // Laplace covariance in physical units from the last Jacobian
+    double rss = 0;
+    for (double v : cur.stacked()) rss += v * v;
+    double s2 = Jlast.rows() > static_cast<Eigen::Index>(k) ? rss / double(Jlast.rows() - k) : rss;
+    Eigen::MatrixXd A = Jlast.transpose() * Jlast;
+    Eigen::MatrixXd C = A.completeOrthogonalDecomposition().pseudoInverse() * s2;
+    for (std::size_t i = 0; i < k; ++i) {
+      const Bound& b = params[i].bound;
+      double x = fromUnit(u[i], b);
+      double dxdu = b.logScale ? x * (std::log(b.hi) - std::log(b.lo)) : (b.hi - b.lo);
+      fr.sigma[params[i].name] = C(i, i) > 0 ? std::sqrt(C(i, i)) * std::abs(dxdu) : std::numeric_limits<double>::infinity();
+    }
+  }
+  return fr;
+}
+
+}  // namespace
+
+Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& model, const DiagnoseOptions& opt,
+                   const Simulator* refine) {
+  const auto t0 = Clock::now();
+  Context c(rec, sim, opt);
+  c.deadline = t0 + std::chrono::milliseconds(static_cast<long long>(opt.budgetMinutes * 60000.0));
+  Diagnosis d;
+  d.experimentDir = rec.dir;
+  d.simulator = sim.name();
+  d.modelSource = model.source;
+  d.setup = rec.setup;
+  d.threads = c.ev.threads();
+  c.recObs = extractObservables(rec, opt.observables);
+  const auto predicts = sim.predicts();
+  for (const auto& [n, o] : c.recObs) (predicts.count(n) ? d.compared : d.notCompared).insert(n);
+  if (d.compared.empty())
+    throwValue(rec.dir, "observables", fmt::format("{} recorded", c.recObs.size()), "none of the recorded observables is predicted by " + sim.name());
+  c.use = d.compared;
+  c.scales = observableScales(c.recObs, opt.misfit);
+  d.recorded = c.recObs;
+  for (const auto& e : rec.load.col("axial_strain")) c.strainMax = std::max(c.strainMax, e);
+  for (const auto& s : rec.scans) c.strainMax = std::max(c.strainMax, s.axialStrain);
+
+  for (const auto& e : model.state.effects)
+    if (!sim.supportsEffects().count(e))
+      throwValue(model.source, "effects." + e, "enabled", "the forward model " + sim.name() + " cannot simulate this effect");
+
+  // 1. calibrate the baseline (the user's model as given)
+  const MisfitOptions full = opt.misfit;
+  MisfitOptions train = opt.misfit;
+  train.strainMax = (1 - opt.heldOutFraction) * c.strainMax;
+  MisfitOptions held = opt.misfit;
+  held.strainMin = train.strainMax;
+  std::vector<FitParam> baseParams = baselineFitParams(sim, model);
+  for (const auto& e : model.state.effects)
+    if (const EffectCandidate* ec = findEffect(e))
+      for (auto& p : effectFitParams(*ec))
+        if (!model.fixed.count(p.name)) baseParams.push_back(p);
+  ModelState start = model.state;
+  for (const auto& [n, r] : sim.baselineParameters())
+    if (!model.fixed.count(n) && !model.ranges.count(n)) start.params[n] = r.initial;
+  d.baseline = fit(c, start, baseParams, full, opt.maxFitEvaluations, true);
+  {  // a second start from a different stiffness decade guards against a poor local minimum
+    ModelState alt = d.baseline.state;
+    FitResult again = fit(c, alt, baseParams, full, opt.maxFitEvaluations / 2, true);
+    if (again.misfit.total < d.baseline.misfit.total) {
+      again.evaluations += d.baseline.evaluations;
+      d.baseline = again;
+    }
+  }
+  d.baselineObs = c.observables(d.baseline.state);
+  d.mismatches = locateMismatches(d.baseline.misfit, opt.severityThreshold);
+
+  // 2–3. greedy forward selection over the candidates
+  FitResult current = d.baseline;
+  std::vector<FitParam> currentParams = baseParams;
+  std::map<std::string, FitResult> trainFits;  // held-out fits, by model key
+  auto trainFit = [&](const ModelState& s, const std::vector<FitParam>& p) -> FitResult& {
+    std::string key;
+    for (auto& e : s.effects) key += e + ";";
+    auto it = trainFits.find(key);
+    if (it != trainFits.end()) return it->second;
+    return trainFits[key] = fit(c, s, p, train, opt.maxFitEvaluations / 2, false);
+  };
+  for (int round = 0; round < opt.maxEffects && c.timeLeft(); ++round) {
+    std::vector<CandidateScore> scores;
+    std::vector<ModelState> probes;
+    std::vector<std::pair<std::size_t, double>> probeOf;  // (candidate index in scores, value)
+    const auto located = locateMismatches(current.misfit, opt.severityThreshold);
+    for (const auto& e : effectCandidates()) {
+      if (current.state.effects.count(e.name)) continue;
+      CandidateScore sc;
+      sc.name = e.name;
+      if (!sim.supportsEffects().count(e.name)) {
+        sc.testable = false;
+        sc.reason = "not testable: the forward model (" + sim.name() + ") does not simulate it";
+      }
+      for (const auto& need : e.needs)
+        if (sc.testable && !d.compared.count(need)) {
+          sc.testable = false;
+          sc.reason = "not testable: its signature needs the observable '" + need + "', which this recording (or forward model) lacks";
+        }
+      if (sc.testable) {
+        // probe its first fitted parameter on a grid (all probes of all candidates run in parallel)
+        auto fp = effectFitParams(e);
+        const Bound& b = fp.front().bound;
+        const int G = 8;
+        for (int gi = 1; gi <= G; ++gi) {
+          double u = double(gi) / G;
+          double v = b.logScale ? std::exp(std::log(b.lo) + u * (std::log(b.hi) - std::log(b.lo))) : b.lo + u * (b.hi - b.lo);
+          ModelState s = addEffect(current.state, e);
+          s.params[fp.front().name] = v;
+          probes.push_back(s);
+          probeOf.push_back({scores.size(), v});
+        }
+      }
+      scores.push_back(sc);
+    }
+    if (!c.timeLeft()) break;
+    auto pm = c.misfits(probes, full);
+    std::map<std::size_t, std::pair<double, double>> bestOf;  // candidate -> (misfit, value)
+    std::map<std::size_t, std::size_t> bestProbe;
+    for (std::size_t i = 0; i < probes.size(); ++i) {
+      auto [ci, v] = probeOf[i];
+      if (!bestOf.count(ci) || pm[i].total < bestOf[ci].first) bestOf[ci] = {pm[i].total, v}, bestProbe[ci] = i;
+    }
+    // a short joint fit (baseline parameters + the effect's) from each candidate's best probe: a
+    // law switch or an effect the baseline partly absorbs shows its gain only once re-balanced
+    std::map<std::size_t, MisfitResult> shortFit;
+    if (opt.screenFitEvaluations > 0)
+      for (std::size_t ci = 0; ci < scores.size(); ++ci) {
+        if (!scores[ci].testable || !bestOf.count(ci) || !c.affords(opt.screenFitEvaluations)) continue;
+        const EffectCandidate& e = *findEffect(scores[ci].name);
+        ModelState s = addEffect(current.state, e);
+        s.params[effectFitParams(e).front().name] = bestOf[ci].second;
+        std::vector<FitParam> params = currentParams;
+        for (auto& p : effectFitParams(e)) params.push_back(p);
+        FitResult q = fit(c, s, params, full, opt.screenFitEvaluations, false);
+        if (q.misfit.total < bestOf[ci].first) {
+          bestOf[ci] = {q.misfit.total, q.state.params[effectFitParams(e).front().name]};
+          shortFit[ci] = q.misfit;
+        }
+      }
+    const auto r0 = current.misfit.stacked();
+    double r0sq = 0;
+    for (double v : r0) r0sq += v * v;
+    for (std::size_t ci = 0; ci < scores.size(); ++ci) {
+      CandidateScore& sc = scores[ci];
+      if (!sc.testable) continue;
+      const EffectCandidate& e = *findEffect(sc.name);
+      auto [mBest, vBest] = bestOf[ci];
+      sc.predictedGain = std::max(0.0, 1.0 - mBest / std::max(current.misfit.total, 1e-300));
+      const MisfitResult& pr = shortFit.count(ci) ? shortFit[ci] : pm[bestProbe[ci]];
+      auto g = pr.stacked();
+      double gr = 0, gg = 0;
+      for (std::size_t i = 0; i < g.size() && i < r0.size(); ++i) {
+        double dg = g[i] - r0[i];
+        gr += -dg * r0[i], gg += dg * dg;
+      }
+      sc.alignment = gg > 0 && r0sq > 0 ? gr / std::sqrt(gg * r0sq) : 0;
+      sc.fittedParameters[e.parameters.front().name] = vBest;
+      // which located mismatch does it explain best?
+      std::string best;
+      double bestDrop = 0;
+      for (const auto& [n, o] : current.misfit.per) {
+        if (!pr.per.count(n) || o.misfit <= 0) continue;
+        double drop = 1 - pr.per.at(n).misfit / o.misfit;
+        if (drop > bestDrop) bestDrop = drop, best = n;
+      }
+      sc.reason = fmt::format("with {} = {} it removes {:.0f} % of the total misfit (alignment with the residual {:.2f})",
+                              e.parameters.front().name, fmtNum(vBest), 100 * sc.predictedGain, sc.alignment);
+      if (!best.empty()) sc.reason += fmt::format("; most on {} (−{:.0f} %)", best, 100 * bestDrop);
+      if (sc.predictedGain < opt.minPredictedGain)
+        sc.reason += fmt::format("; below the {:.0f} % needed to try a fit", 100 * opt.minPredictedGain);
+      sc.reason += ". Signature: " + e.signature;
+    }
+    std::stable_sort(scores.begin(), scores.end(), [](const CandidateScore& a, const CandidateScore& b) {
+      if (a.testable != b.testable) return a.testable;
+      return a.predictedGain > b.predictedGain;
+    });
+    bool added = false;
+    for (CandidateScore& sc : scores) {
+      if (!sc.testable || sc.predictedGain < opt.minPredictedGain || !c.timeLeft()) continue;
+      const EffectCandidate& e = *findEffect(sc.name);
+      sc.tried = true;
+      ModelState s = addEffect(current.state, e);
+      for (auto& [n, v] : sc.fittedParameters) s.params[n] = v;
+      std::vector<FitParam> params = currentParams;
+      for (auto& p : effectFitParams(e)) params.push_back(p);
+      FitResult withE = fit(c, s, params, full, opt.maxFitEvaluations, true);
+      // selection: ΔBIC with n_eff from the richer model's residuals, and held-out improvement
+      auto ne = effectiveSizes(withE.misfit);
+      double bBefore = bic(current.misfit, ne, static_cast<int>(currentParams.size()));
+      double bAfter = bic(withE.misfit, ne, static_cast<int>(params.size()));
+      sc.deltaBic = bBefore - bAfter;
+      FitResult& tBefore = trainFit(current.state, currentParams);
+      FitResult& tAfter = trainFit(s, params);
+      sc.heldOutBefore = c.misfit(tBefore.state, held).total;
+      sc.heldOutAfter = c.misfit(tAfter.state, held).total;
+      sc.misfitBefore = current.misfit.total;
+      sc.misfitAfter = withE.misfit.total;
+      for (auto& p : effectFitParams(e)) sc.fittedParameters[p.name] = withE.state.params[p.name];
+      bool bicOk = sc.deltaBic > opt.bicThreshold;
+      bool heldOk = sc.heldOutAfter < opt.heldOutGain * sc.heldOutBefore;
+      sc.kept = bicOk && heldOk;
+      sc.selection = fmt::format(
+          "ΔBIC = {:.1f} (threshold {:.0f}: {}); held-out misfit (strain > {:.3g}, fitted on the rest) {} -> {} "
+          "(must fall below {:.0f} %: {}); {}",
+          sc.deltaBic, opt.bicThreshold, bicOk ? "passed" : "failed", train.strainMax, fmtNum(sc.heldOutBefore),
+          fmtNum(sc.heldOutAfter), 100 * opt.heldOutGain, heldOk ? "passed" : "failed", sc.kept ? "kept" : "rejected");
+      if (sc.kept) {
+        MissingPhysics mp;
+        mp.name = e.name;
+        for (auto& p : e.parameters) mp.parameters[p.name] = withE.state.params[p.name];
+        for (auto& p : effectFitParams(e)) mp.sigma[p.name] = withE.sigma[p.name];
+        std::vector<std::string> ev;
+        for (const auto& m : located) {
+          double before = current.misfit.per.count(m.observable) ? current.misfit.per.at(m.observable).misfit : 0;
+          double after = withE.misfit.per.count(m.observable) ? withE.misfit.per.at(m.observable).misfit : 0;
+          ev.push_back(describeMismatch(m) + fmt::format("; misfit on it {} -> {}", fmtNum(before), fmtNum(after)));
+          if (ev.size() >= 3) break;
+        }
+        mp.evidence = "Located mismatch: ";
+        for (std::size_t i = 0; i < ev.size(); ++i) mp.evidence += (i ? "; " : "") + ev[i];
+        if (ev.empty()) mp.evidence += "none above the severity threshold, but the fit improves";
+        mp.evidence += ". Ranked " + std::string(&sc == &scores.front() ? "first" : "among the candidates") + ": " + sc.reason;
+        mp.misfitBefore = sc.misfitBefore;
+        mp.misfitAfter = sc.misfitAfter;
+        mp.selection = sc.selection;
+        d.missing.push_back(mp);
+        current = withE;
+        currentParams = params;
+        added = true;
+        break;
+      }
+    }
+    if (round == 0) d.ranking = scores;
+    d.rounds.push_back(scores);
+    if (!added) break;
+  }
+  d.final = current;
+  d.finalObs = c.observables(d.final.state);
+
+  // 4. high-fidelity stage
+  if (refine && c.timeLeft()) {
+    Refinement& rf = d.refinement;
+    rf.attempted = true;
+    rf.simulator = refine->name();
+    const auto t1 = Clock::now();
+    Context h(rec, *refine, opt);
+    h.deadline = c.deadline;
+    h.recObs = c.recObs;
+    h.scales = c.scales;
+    h.strainMax = c.strainMax;
+    for (const auto& [n, o] : c.recObs)
+      if (refine->predicts().count(n)) h.use.insert(n);
+    rf.compared = h.use;
+    try {
+      std::vector<FitParam> hbase;
+      for (const auto& [name, r] : refine->baselineParameters())
+        if (isStiffness(name) && !model.fixed.count(name)) hbase.push_back({name, {r.lo, r.hi, r.logScale}});
+      ModelState b0 = d.baseline.state;
+      for (const auto& [name, r] : refine->baselineParameters())
+        if (!b0.params.count(name)) b0.params[name] = r.initial;
+      rf.baseline = refineFit(h, b0, hbase, opt.refineIterations, opt.refineStep);
+      rf.mismatches = locateMismatches(rf.baseline.misfit, opt.severityThreshold);
+      rf.baselineObs = h.observables(rf.baseline.state);
+      if (d.missing.empty()) {
+        rf.final = rf.baseline;
+      } else {
+        std::vector<FitParam> hfin = hbase;
+        ModelState f0 = d.final.state;
+        for (auto& [n, v] : rf.baseline.state.params)
+          if (isStiffness(n)) f0.params[n] = v;
+        for (const auto& m : d.missing)
+          for (auto& p : effectFitParams(*findEffect(m.name))) hfin.push_back(p);
+        rf.final = refineFit(h, f0, hfin, opt.refineIterations, opt.refineStep);
+        auto ne = effectiveSizes(rf.final.misfit);
+        rf.deltaBic = bic(rf.baseline.misfit, ne, static_cast<int>(hbase.size())) - bic(rf.final.misfit, ne, static_cast<int>(hfin.size()));
+        rf.confirmed = rf.deltaBic > opt.bicThreshold;
+      }
+      rf.finalObs = h.observables(rf.final.state);
+      rf.completed = !h.exhausted;
+      rf.note = rf.completed ? "completed" : "time budget ran out during the high-fidelity stage; values are those reached";
+    } catch (const Error& e) {
+      rf.completed = false;
+      rf.note = std::string("high-fidelity stage failed: ") + e.what();
+    }
+    rf.simulations = h.ev.simulations();
+    rf.seconds = std::chrono::duration<double>(Clock::now() - t1).count();
+    if (rf.completed || !rf.final.fitted.empty()) {
+      for (auto& m : d.missing) {
+        for (auto& [n, v] : m.parameters)
+          if (rf.final.state.params.count(n)) v = rf.final.state.params.at(n);
+        for (auto& [n, v] : m.sigma)
+          if (rf.final.sigma.count(n)) v = rf.final.sigma.at(n);
+        m.misfitBefore = rf.baseline.misfit.total;
+        m.misfitAfter = rf.final.misfit.total;
+        m.selection += fmt::format("; {}: re-fitted, ΔBIC = {:.1f} ({})", rf.simulator, rf.deltaBic,
+                                   rf.confirmed ? "confirmed" : "NOT confirmed: dropped");
+      }
+      if (!rf.confirmed) {
+        d.missing.clear();
+        rf.final = rf.baseline;
+        rf.finalObs = rf.baselineObs;
+      }
+      d.refined = true;
+      d.screeningSimulator = d.simulator;
+      d.screeningBaseline = d.baseline;
+      d.screeningFinal = d.final;
+      d.screeningMismatches = d.mismatches;
+      d.screeningCompared = d.compared;
+      d.simulator = rf.simulator + " (screening: " + d.screeningSimulator + ")";
+      d.baseline = rf.baseline;
+      d.final = rf.final;
+      d.mismatches = rf.mismatches;
+      d.baselineObs = rf.baselineObs;
+      d.finalObs = rf.finalObs;
+      std::set<std::string> nc;
+      for (const auto& [n, o] : d.recorded)
+        if (!rf.compared.count(n)) nc.insert(n);
+      d.compared = rf.compared;
+      d.notCompared = nc;
+    }
+  }
+  d.runtimeSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  d.simulations = c.ev.simulations() + d.refinement.simulations;
+  d.cacheHits = c.ev.cacheHits();
+  d.budgetExhausted = c.exhausted;
+
+  // plain-words paragraph
+  const FitResult& sb = d.refined ? d.screeningBaseline : d.baseline;
+  const auto& sMis = d.refined ? d.screeningMismatches : d.mismatches;
+  const auto& sCmp = d.refined ? d.screeningCompared : d.compared;
+  std::string p;
+  p += fmt::format("The {} test in {} was first screened with the {} on {} observable(s) ({}).", rec.setup.test,
+                   rec.dir.empty() ? "the recording" : rec.dir, sim.name(), sCmp.size(), fmt::join(sCmp, ", "));
+  p += fmt::format(" Calibrated ({} simulations), the baseline's total misfit is {}.", sb.evaluations, fmtNum(sb.misfit.total));
+  if (sMis.empty()) p += " No residual exceeds the severity threshold: the calibrated baseline reproduces the recording.";
+  else p += " The largest disagreement: " + describeMismatch(sMis.front()) + ".";
+  if (d.missing.empty()) {
+    p += " No candidate effect earned its place (ΔBIC and held-out test), so nothing is reported missing.";
+  } else {
+    for (const auto& m : d.missing) {
+      std::vector<std::string> ps;
+      for (auto& [n, v] : m.parameters) ps.push_back(fmt::format("{} = {}", n, fmtNum(v)));
+      p += fmt::format(" The model is missing {} ({}); with it the total misfit falls from {} to {}.", m.name, fmt::join(ps, ", "),
+                       fmtNum(m.misfitBefore), fmtNum(m.misfitAfter));
+    }
+  }
+  if (d.refinement.attempted) {
+    const Refinement& rf = d.refinement;
+    p += fmt::format(" These numbers come from re-fitting with {} ({} simulations, {:.0f} s; {}), compared on {} observable(s).", rf.simulator,
+                     rf.simulations, rf.seconds, rf.note, rf.compared.size());
+    if (d.refined) {
+      p += fmt::format(" Its calibrated baseline has total misfit {} and the final model {}.", fmtNum(d.baseline.misfit.total),
+                       fmtNum(d.final.misfit.total));
+      if (!d.mismatches.empty()) p += " Largest disagreement left by its baseline: " + describeMismatch(d.mismatches.front()) + ".";
+    }
+  }
+  if (!d.notCompared.empty())
+    p += fmt::format(" Recorded but not predicted by the forward model, hence not scored: {}.", fmt::join(d.notCompared, ", "));
+  if (d.budgetExhausted) p += " The time budget ran out before the search finished; results are those reached.";
+  d.summary = p;
+  return d;
+}
+
+Json diagnosisJson(const Diagnosis& d) {
+  auto misfitJson = [](const FitResult& f) {
+    Json per = Json::object();
+    for (const auto& [n, o] : f.misfit.per) per[n] = o.misfit;
+    return Json{{"total", f.misfit.total}, {"per_observable", per}};
+  };
+  auto paramsJson = [](const FitResult& f) {
+    Json p = Json::object();
+    for (const auto& [n, v] : f.state.params) p[n] = v;
+    return p;
+  };
+  Json j;
+  j["format"] = "grainlab-diagnosis/1";
+  j["experiment"] = d.experimentDir;
+  j["test"] = d.setup.test;
+  j["simulator"] = d.simulator;
+  j["model"] = d.modelSource;
+  j["observables_compared"] = d.compared;
+  j["observables_not_compared"] = d.notCompared;
+  Json unc = Json::object();
+  for (auto& [n, s] : d.baseline.sigma) unc[n] = std::isfinite(s) ? Json(s) : Json("not identifiable");
+  j["baseline"] = {{"parameters", paramsJson(d.baseline)}, {"fitted", d.baseline.fitted}, {"uncertainty", unc},
+                   {"effects", d.baseline.state.effects}, {"misfit", misfitJson(d.baseline)}};
+  j["mismatches"] = Json::array();
+  for (const auto& m : d.mismatches)
+    j["mismatches"].push_back({{"observable", m.observable}, {"where", m.where}, {"strain_range", {m.strainLo, m.strainHi}},
+                               {"severity", m.severity}, {"direction", m.meanResidual > 0 ? "model high" : "model low"}});
+  j["missing_physics"] = Json::array();
+  for (const auto& m : d.missing) {
+    Json s = Json::object();
+    for (auto& [n, v] : m.sigma) s[n] = std::isfinite(v) ? Json(v) : Json("not identifiable");
+    j["missing_physics"].push_back({{"name", m.name}, {"parameters", m.parameters}, {"uncertainty", s}, {"evidence", m.evidence},
+                                    {"misfit_before", m.misfitBefore}, {"misfit_after", m.misfitAfter}, {"selection", m.selection}});
+  }
+  j["ranking"] = Json::array();
+  for (const auto& r : d.ranking)
+    j["ranking"].push_back({{"name", r.name}, {"testable", r.testable}, {"predicted_gain", r.predictedGain}, {"alignment", r.alignment},
+                            {"reason", r.reason}, {"tried", r.tried}, {"kept", r.kept}, {"delta_bic", r.deltaBic},
+                            {"selection", r.selection}});
+  Json func = Json::object();
+  for (auto& [n, s] : d.final.sigma) func[n] = std::isfinite(s) ? Json(s) : Json("not identifiable");
+  j["final"] = {{"parameters", paramsJson(d.final)}, {"effects", d.final.state.effects}, {"uncertainty", func},
+                {"misfit", misfitJson(d.final)}};
+  if (d.refined) {
+    Json sm = Json::array();
+    for (const auto& m : d.screeningMismatches)
+      sm.push_back({{"observable", m.observable}, {"where", m.where}, {"strain_range", {m.strainLo, m.strainHi}}, {"severity", m.severity}});
+    j["screening"] = {{"simulator", d.screeningSimulator},
+                      {"observables_compared", d.screeningCompared},
+                      {"baseline", {{"parameters", paramsJson(d.screeningBaseline)}, {"misfit", misfitJson(d.screeningBaseline)}}},
+                      {"final", {{"parameters", paramsJson(d.screeningFinal)}, {"effects", d.screeningFinal.state.effects},
+                                 {"misfit", misfitJson(d.screeningFinal)}}},
+                      {"mismatches", sm}};
+    j["refinement"] = {{"simulator", d.refinement.simulator}, {"completed", d.refinement.completed}, {"note", d.refinement.note},
+                       {"delta_bic", d.refinement.deltaBic}, {"confirmed", d.refinement.confirmed},
+                       {"simulations", d.refinement.simulations}, {"seconds", d.refinement.seconds}};
+  }
+  j["summary"] = d.summary;
+  j["runtime_s"] = d.runtimeSeconds;
+  j["simulations"] = d.simulations;
+  j["cache_hits"] = d.cacheHits;
+  j["threads"] = d.threads;
+  j["budget_exhausted"] = d.budgetExhausted;
+  return j;
+}
+
+}  // namespace grainlab::diagnose

@@ -1,0 +1,149 @@
+#include "grainlab/diagnose/forward_model.h"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "grainlab/core/error.h"
+#include "grainlab/diagnose/column_model.h"
+#include "grainlab/diagnose/effects.h"
+
+#ifdef GRAINLAB_DIAGNOSE_WITH_DEM
+#include "grainlab/dem/experiment.h"
+#include "grainlab/dem/model.h"
+#include "grainlab/dem/registry.h"
+#include "grainlab/dem/scenario.h"
+#endif
+
+namespace grainlab::diagnose {
+
+#ifdef GRAINLAB_DIAGNOSE_WITH_DEM
+namespace {
+
+/// diagnose parameter name -> grainlab-model/1 dotted key
+std::string modelKey(const std::string& p) {
+  if (p == "local_damping") return "damping.local";
+  for (const auto& e : effectCandidates()) {
+    if (e.name == "hertz_contact") continue;
+    for (const auto& ep : e.parameters)
+      if (ep.name == p) return "effects." + e.name + "." + p;
+  }
+  return "contact." + p;
+}
+
+/// grainlab's DEM (dem::runExperiment) as a diagnose Simulator.
+class DemSimulator final : public Simulator {
+ public:
+  DemSimulator(const Recording& rec, const UserModel& user, DemForwardOptions o) : mOpt(o) {
+    if (rec.dir.empty()) throwValue("recording", "dir", "", "the DEM forward model reads the bundle from its folder");
+    mExp = dem::readExperiment(rec.dir);
+    mUsesModulus = user.state.params.count("contact_modulus") > 0;
+  }
+  std::string name() const override { return "grainlab DEM (runExperiment)"; }
+  std::set<std::string> predicts() const override {
+    return {"axial_stress", "bottom_stress", "force_ratio", "lateral_stress", "deviator_stress", "volumetric_strain",
+            "fractured_fraction", "uz_by_height", "uz_by_radius", "rotation_mean", "rotation_by_height", "fractured_by_height"};
+  }
+  std::set<std::string> supportsEffects() const override {
+    std::set<std::string> s = {"hertz_contact"};
+    for (const auto* e : dem::Registry::instance().entries(dem::PluginKind::Effect)) s.insert(e->name);
+    return s;
+  }
+  std::map<std::string, ParamRange> baselineParameters() const override {
+    std::map<std::string, ParamRange> p;
+    if (mUsesModulus) p["contact_modulus"] = {1e6, 1e11, 1e8, true, "Pa", "contact modulus E, kn = 2E RaRb/(Ra+Rb)"};
+    else p["normal_stiffness"] = {1e2, 1e8, 1e5, true, "N/m", "linear contact normal stiffness kn"};
+    p["friction"] = {0.05, 1.2, 0.5, false, "", "grain-grain Coulomb friction"};
+    return p;
+  }
+  Recording run(const ModelState& st) const override {
+    dem::Model m;
+    for (const auto& [n, v] : st.params) {
+      std::string key = modelKey(n);
+      if (m.has(key)) m.set(key, v);
+    }
+    if (st.effects.count("hertz_contact")) m.setContactLaw("hertz");
+    if (!st.effects.count("viscous_damping") && !st.params.count("strain_rate") && mOpt.rateFactor > 0)
+      m.set("time.strain_rate", mOpt.rateFactor * mExp.axialStrainRate);
+    for (const auto& e : st.effects)
+      if (e != "hertz_contact") m.enableEffect(e, true);
+    dem::RunOptions ro;
+    ro.threads = 1;
+    ro.stress = false;
+    dem::SimulationResult r = dem::runExperiment(mExp, m, ro);
+    Recording out;
+    out.dir = "";
+    out.description = name();
+    out.load = r.curves;
+    const auto& s = mExp.specimen;
+    out.setup.test = dem::testKindName(mExp.test);
+    out.setup.shape = s.shape == dem::SpecimenShape::Cylinder ? "cylinder" : "box";
+    out.setup.radius = s.radius, out.setup.height = s.height, out.setup.bottomZ = s.bottomZ;
+    for (int a = 0; a < 3; ++a) out.setup.boxMin[a] = s.boxMin[a], out.setup.boxMax[a] = s.boxMax[a];
+    out.setup.density = mExp.density;
+    for (const auto& sc : r.scans) {
+      Scan o;
+      o.axialStrain = sc.axialStrain;
+      o.hasOrientation = sc.hasOrientation;
+      o.hasFractured = sc.hasFractured;
+      for (std::size_t i = 0; i < sc.size(); ++i) {
+        ScanGrain g;
+        g.id = sc.ids[i];
+        g.x = sc.positions[i].x(), g.y = sc.positions[i].y(), g.z = sc.positions[i].z();
+        g.radius = sc.radii[i];
+        if (sc.hasOrientation) g.qw = sc.orientations[i].w(), g.qx = sc.orientations[i].x(), g.qy = sc.orientations[i].y(), g.qz = sc.orientations[i].z();
+        if (sc.hasFractured) g.fractured = sc.fractured[i];
+        o.grains.push_back(g);
+      }
+      out.scans.push_back(std::move(o));
+    }
+    return out;
+  }
+
+ private:
+  dem::Experiment mExp;
+  bool mUsesModulus = false;
+  DemForwardOptions mOpt;
+};
+
+}  // namespace
+#endif
+
+bool demForwardModelAvailable() {
+#ifdef GRAINLAB_DIAGNOSE_WITH_DEM
+  return true;
+#else
+  return false;
+#endif
+}
+
+ForwardModels makeForwardModels(const std::string& kind, const Recording& rec, const UserModel& model, const DemForwardOptions& dem) {
+  const bool columnOk = rec.setup.test == "oedometer" && rec.setup.shape == "cylinder";
+  std::string k = kind;
+  if (k == "auto") k = demForwardModelAvailable() ? "dem" : "column";
+  ForwardModels f;
+  if (k == "column") {
+    if (!columnOk)
+      throwValue("--forward", "forward", kind, "the column model reproduces cylindrical oedometer tests only (this is a " + rec.setup.test + ")",
+                 demForwardModelAvailable() ? "dem" : "a build with grainlab's DEM");
+    f.screening = std::make_unique<ColumnModel>(rec);
+    return f;
+  }
+  if (k == "dem") {
+#ifdef GRAINLAB_DIAGNOSE_WITH_DEM
+    if (columnOk) {
+      f.screening = std::make_unique<ColumnModel>(rec);
+      f.refine = std::make_unique<DemSimulator>(rec, model, dem);
+    } else {
+      f.screening = std::make_unique<DemSimulator>(rec, model, dem);
+    }
+    return f;
+#else
+    (void)model;
+    (void)dem;
+    throwValue("--forward", "forward", "dem", "this build of grainlab has no DEM scenario runner (dem::runExperiment)", "column");
+#endif
+  }
+  throwValue("--forward", "forward", kind, "unknown forward model", "auto | column | dem");
+}
+
+}  // namespace grainlab::diagnose
