@@ -7,3 +7,9 @@ else()
   target_include_directories(grainlab_fusion INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(grainlab_fusion INTERFACE grainlab::xrd)
 endif()
+
+# Benchmark (not built by default): cmake --build <dir> --target bench_fusion
+if(SOURCES AND EXISTS ${CMAKE_SOURCE_DIR}/bench/fusion/bench_fusion.cpp)
+  add_executable(bench_fusion EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/bench/fusion/bench_fusion.cpp)
+  target_link_libraries(bench_fusion PRIVATE grainlab::fusion)
+endif()

@@ -1,5 +1,175 @@
+// grainlab fuse match|forces|synth — CT <-> 3DXRD grain matching and contact forces from grain stresses.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+
 #include "commands.h"
+#include "grainlab/core/error.h"
+#include "grainlab/fusion/contact_forces.h"
+#include "grainlab/fusion/fusion_io.h"
+#include "grainlab/fusion/matching.h"
+#include "grainlab/fusion/synthetic_case.h"
 
 namespace grainlab::cli {
-void registerFusion(CLI::App& /*app*/) {}
+namespace {
+using namespace grainlab::fusion;
+
+struct MatchArgs {
+  std::string ct, xrd, out, unmatched;
+  MatchOptions o;
+  double mergeDistance = 0, mergeAngleDeg = 0.5;
+};
+
+struct ForceArgs {
+  std::string grains, contacts, loads, out, vtp;
+  ForceOptions o;
+};
+
+struct SynthArgs {
+  std::string outDir;
+  SyntheticForceOptions o;
+  double noise = 0;
+  std::uint64_t noiseSeed = 1;
+};
+
+void runMatch(const MatchArgs& a) {
+  const std::vector<CtGrain> ct = readCtGrainsCsv(a.ct);
+  std::vector<XrdGrain> xrd = readXrdGrainsCsv(a.xrd);
+  if (a.mergeDistance > 0) {
+    LayerMergeOptions lo;
+    lo.distanceTolerance = a.mergeDistance;
+    lo.misorientationTolerance = a.mergeAngleDeg * M_PI / 180;
+    const std::size_t before = xrd.size();
+    xrd = mergeLayers(xrd, {}, lo);
+    if (!globals().quiet) std::printf("layers merged: %zu -> %zu diffraction grains\n", before, xrd.size());
+  }
+  const MatchResult r = matchGrains(ct, xrd, a.o);
+  writeMatchCsv(a.out, ct, xrd, r);
+  if (!a.unmatched.empty()) writeUnmatchedCsv(a.unmatched, ct, xrd, r);
+  if (!globals().quiet) {
+    double conf = 0;
+    for (const MatchPair& p : r.pairs) conf += p.confidence;
+    std::printf("matched %zu pairs (mean confidence %.3f); unmatched: %zu CT, %zu diffraction\n", r.pairs.size(),
+                r.pairs.empty() ? 0.0 : conf / r.pairs.size(), r.unmatchedCt.size(), r.unmatchedXrd.size());
+    std::printf("fitted: intensity/volume %.6g, position sigma %.4g, log-intensity sigma %.4g, translation %.4g %.4g %.4g\n",
+                r.intensityPerVolume, r.positionSigma, r.logIntensitySigma, r.translation.x(), r.translation.y(),
+                r.translation.z());
+  }
+}
+
+void runForces(const ForceArgs& a) {
+  const std::vector<ForceGrain> grains = readForceGrainsCsv(a.grains);
+  const std::vector<ForceContact> contacts = readContactsCsv(a.contacts, grains.size());
+  const std::vector<BoundaryLoad> loads = a.loads.empty() ? std::vector<BoundaryLoad>{} : readLoadsCsv(a.loads);
+  const ForceSolution s = solveContactForces(grains, contacts, loads, a.o);
+  writeForcesCsv(a.out, contacts, s);
+  if (!a.vtp.empty()) writeForceNetworkVtp(a.vtp, grains, contacts, s.force, s.identifiable);
+  if (!globals().quiet) {
+    int ident = 0;
+    for (auto v : s.identifiable) ident += v;
+    double maxRes = 0;
+    for (const auto& r : s.stressResidual) maxRes = std::max(maxRes, r.cwiseAbs().maxCoeff());
+    std::printf("%zu contacts, %d equations, rank %d of %d (nullity %d), %d linearly identifiable\n", contacts.size(),
+                s.equations, s.rank, s.unknowns, s.nullity, ident);
+    std::printf("ADMM %d iterations (%s)%s; chi2 %.4g; max stress residual %.4g Pa\n", s.iterations,
+                s.converged ? "converged" : "NOT converged", s.polished ? ", polished" : "", s.chi2, maxRes);
+  }
+}
+
+void runSynth(const SynthArgs& a) {
+  std::filesystem::create_directories(a.outDir);
+  SyntheticForceCase c = makeDemForceCase(a.o);
+  std::vector<ForceGrain> g = c.grains;
+  if (a.noise > 0) {
+    std::mt19937_64 rng(a.noiseSeed);
+    std::normal_distribution<double> nd(0, 1);
+    for (ForceGrain& x : g) {
+      for (int k = 0; k < 6; ++k) x.stress[k] += a.noise * nd(rng);
+      x.covariance = Matrix6d::Identity() * a.noise * a.noise;
+    }
+  }
+  writeForceGrainsCsv(a.outDir + "/grains.csv", g);
+  writeContactsCsv(a.outDir + "/contacts.csv", c.contacts);
+  writeLoadsCsv(a.outDir + "/loads.csv", c.loads);
+  ForceSolution truth;
+  truth.force = c.trueForce;
+  for (std::size_t k = 0; k < c.contacts.size(); ++k) {
+    const Vec3 n = c.contacts[k].normal.normalized();
+    truth.normalForce.push_back(c.trueForce[k].dot(n));
+    truth.tangentialForce.push_back((c.trueForce[k] - c.trueForce[k].dot(n) * n).norm());
+  }
+  truth.normalForceSigma.assign(c.contacts.size(), 0.0);
+  truth.identifiable.assign(c.contacts.size(), 1);
+  truth.nullFraction.assign(c.contacts.size(), 0.0);
+  writeForcesCsv(a.outDir + "/truth_forces.csv", c.contacts, truth);
+  if (!globals().quiet)
+    std::printf("DEM case: %zu grains, %zu contacts, %ld steps, imbalance %.2e; wrote grains.csv contacts.csv loads.csv "
+                "truth_forces.csv in %s\n",
+                c.grains.size(), c.contacts.size(), c.steps, c.imbalanceRatio, a.outDir.c_str());
+}
+
+}  // namespace
+
+void registerFusion(CLI::App& app) {
+  CLI::App* fuse = app.add_subcommand("fuse", "Fusion of CT, 3DXRD and DEM: grain matching, contact forces");
+  fuse->require_subcommand(1);
+
+  auto ma = std::make_shared<MatchArgs>();
+  CLI::App* m = fuse->add_subcommand(
+      "match",
+      "Match CT grains (id,x,y,z,volume) to diffraction grains (id,x,y,z,intensity|ring_*,[completeness],[layer]) "
+      "one-to-one (gated Hungarian on position + log intensity/volume, scale and noise fitted); writes pairs with "
+      "confidence and the unmatched grains");
+  m->add_option("--ct", ma->ct, "CT grain table CSV")->required();
+  m->add_option("--xrd", ma->xrd, "diffraction grain list CSV")->required();
+  m->add_option("--out", ma->out, "output pairs CSV or .h5 (ct_id,xrd_id,cost,distance,log_ratio,margin,confidence)")->required();
+  m->add_option("--unmatched", ma->unmatched, "output CSV of unmatched grains (side 0 = CT, 1 = diffraction)");
+  m->add_option("--position-sigma", ma->o.positionSigma, "initial per-axis position noise (length unit; 0 = auto)");
+  m->add_option("--gate", ma->o.gateChi2, "chi-square gate of a pair (4 dof)")->check(CLI::PositiveNumber);
+  m->add_option("--iterations", ma->o.iterations, "refits of translation, scale and noise")->check(CLI::Range(1, 100));
+  m->add_option("--min-completeness", ma->o.minCompleteness, "ignore diffraction grains below this completeness");
+  m->add_flag("!--no-translation", ma->o.fitTranslation, "do not fit a translation between the frames");
+  m->add_option("--merge-layers", ma->mergeDistance,
+                "merge grains of adjacent layers (column 'layer') closer than this distance first (0 = off)");
+  m->add_option("--merge-angle", ma->mergeAngleDeg, "misorientation tolerance of the layer merge (degrees)");
+  m->callback([ma] { runMatch(*ma); });
+
+  auto fa = std::make_shared<ForceArgs>();
+  CLI::App* f = fuse->add_subcommand(
+      "forces",
+      "Infer every contact force from grain-averaged stresses (Love-Weber), force and moment balance and boundary "
+      "loads, inside Coulomb cones (ADMM weighted least squares); writes forces with uncertainty and identifiability, "
+      "and the force network as VTK lines");
+  f->add_option("--grains", fa->grains, "grains CSV (x,y,z,volume,s_xx..s_yz [Pa, compression +],[sd_xx..sd_yz])")
+      ->required();
+  f->add_option("--contacts", fa->contacts, "contacts CSV (a,b,boundary,px,py,pz,nx,ny,nz; n into grain a)")->required();
+  f->add_option("--loads", fa->loads, "boundary loads CSV (boundary,fx,fy,fz,[sx,sy,sz]; force on the boundary)");
+  f->add_option("--out", fa->out, "output forces CSV, or .h5/.hdf5 (group /contact_forces)")->required();
+  f->add_option("--vtp", fa->vtp, "output force network (.vtp polydata lines)");
+  f->add_option("--friction", fa->o.friction, "Coulomb friction coefficient of the cones")->check(CLI::NonNegativeNumber);
+  f->add_flag("!--no-cone", fa->o.cone, "unconstrained least squares (no Coulomb cones)");
+  f->add_option("--balance-sigma", fa->o.balanceSigma, "force-balance uncertainty (N; 0 = 1e-3 x typical force)");
+  f->add_option("--prior", fa->o.priorRelativeSigma, "weak prior sigma of each force component / typical force (0 = none)");
+  f->add_option("--bootstrap", fa->o.bootstrap, "parametric bootstrap samples for uncertainty")->check(CLI::Range(0, 100000));
+  f->add_option("--max-iterations", fa->o.maxIterations, "ADMM iteration limit")->check(CLI::Range(1, 10000000));
+  f->callback([fa] { runForces(*fa); });
+
+  auto sa = std::make_shared<SynthArgs>();
+  CLI::App* s = fuse->add_subcommand(
+      "synth",
+      "Write a DEM-made contact-force test case (a small sphere packing compressed between platens, relaxed): "
+      "grains.csv (Love-Weber stresses, optional noise), contacts.csv, loads.csv and truth_forces.csv");
+  s->add_option("--out", sa->outDir, "output directory")->required();
+  s->add_option("--n", sa->o.nx, "grains per lattice edge (n^3 grains)")->check(CLI::Range(1, 30));
+  s->add_option("--platen-strain", sa->o.platenStrain, "top platen lowered by this fraction of the height");
+  s->add_option("--noise", sa->noise, "Gaussian stress noise added to every component (Pa)")->check(CLI::NonNegativeNumber);
+  s->add_option("--seed", sa->o.seed, "packing seed");
+  s->callback([sa] {
+    sa->o.ny = sa->o.nz = sa->o.nx;
+    runSynth(*sa);
+  });
+}
+
 }  // namespace grainlab::cli
