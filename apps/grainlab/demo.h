@@ -10,7 +10,7 @@ struct DemoOptions {
   std::string outDir;
   int grains = 30;
   std::uint64_t seed = 7;
-  double finalStrain = 0.04;
+  double finalStrain = 0.10;
   int threads = 0;
 };
 

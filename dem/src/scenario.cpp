@@ -208,7 +208,7 @@ class FrameWriter {
                            io::DataArray::vectors("rotation", rot, "rad"), io::DataArray::ints("agglomerate_id", grain),
                            io::DataArray::ints("fractured", fractured)},
                           fd);
-    mParticles.add(sim.time(), pf);
+    mParticles.add(sim.time(), mDir + "/" + pf);
     // contact network
     auto net = contactNetwork(sim);
     std::vector<Vec3> cp;
@@ -229,7 +229,7 @@ class FrameWriter {
                       {io::DataArray::scalars("normal_force", fn, "N"), io::DataArray::vectors("force", fv, "N"),
                        io::DataArray::ints("wall", wall)},
                       {}, fd);
-    mContacts.add(sim.time(), cf);
+    mContacts.add(sim.time(), mDir + "/" + cf);
     // broken bonds by mode
     std::vector<Vec3> bp;
     std::vector<std::pair<int, int>> bl;
@@ -249,7 +249,7 @@ class FrameWriter {
     const std::string bf = "vtk/broken_bonds_" + tag + ".vtp";
     io::writeLinesVtp(mDir + "/" + bf, bp, bl, {io::DataArray::ints("mode", mode), io::DataArray::ints("agglomerate_id", agg)},
                       {}, fd);
-    mBroken.add(sim.time(), bf);
+    mBroken.add(sim.time(), mDir + "/" + bf);
     // walls
     std::vector<Vec3> wp;
     std::vector<std::array<int, 3>> tri;
@@ -288,7 +288,7 @@ class FrameWriter {
     }
     const std::string wf = "vtk/walls_" + tag + ".vtp";
     io::writeTrianglesVtp(mDir + "/" + wf, wp, tri, {io::DataArray::ints("wall", wid)}, fd);
-    mWalls.add(sim.time(), wf);
+    mWalls.add(sim.time(), mDir + "/" + wf);
     mParticles.write();
     mContacts.write();
     mBroken.write();

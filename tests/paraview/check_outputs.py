@@ -87,7 +87,7 @@ def main():
         disp.DiffuseColor = [0.1, 0.3, 0.8]
         disp.AmbientColor = [0.1, 0.3, 0.8]
         pv.ResetCamera(view)
-        png = os.path.join(run_dir, "pv_" + os.path.splitext(name)[0] + ".png")
+        png = os.path.join(run_dir, "pv_" + os.path.splitext(name)[0].replace("/", "_") + ".png")
         pv.SaveScreenshot(png, view, ImageResolution=[400, 300])
         frac, n = nonblank(png)
         if frac < 0.005:
@@ -98,6 +98,9 @@ def main():
             print(f"FAIL {name}: " + "; ".join(problems))
         else:
             print(f"OK {name}: {npts} points, arrays {pnames + cnames}, {len(steps)} steps, {frac:.1%} drawn")
+    if not failures:
+        print("ALL-OK")
+    sys.stdout.flush()
     sys.exit(1 if failures else 0)
 
 

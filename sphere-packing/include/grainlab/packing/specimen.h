@@ -24,6 +24,23 @@ struct SpecimenOptions {
 /// One agglomerate per label > 0 (ascending label id), built in parallel; Agglomerate::grainId = label.
 std::vector<Agglomerate> packAllLabels(const LabelVolume& labels, const SpecimenOptions& options);
 
+/// Report of resolveOverlaps().
+struct OverlapReport {
+  std::size_t spheresRemoved = 0;   ///< sub-spheres removed because they overlapped another agglomerate
+  std::size_t bondsRemoved = 0;     ///< bonds of the removed spheres
+  std::size_t bondsAdded = 0;       ///< bridging bonds added to keep each agglomerate connected
+  double maxOverlapBefore = 0;      ///< largest overlap / smaller radius between agglomerates before
+  double maxOverlapAfter = 0;       ///< same after (<= tolerance)
+};
+
+/// Neighbouring grains of a label volume touch, so their agglomerates' boundary sub-spheres overlap
+/// (by up to a sphere diameter): a DEM would see huge initial contact forces. This removes, pair by
+/// pair (largest overlap first), the sub-sphere with fewer bonds of any two spheres of *different*
+/// agglomerates whose overlap exceeds `tolerance` × the smaller radius, drops its bonds, and reconnects
+/// each agglomerate (ConnectivityFix::Reconnect). Agglomerates never lose their last sphere. Fidelity
+/// counts (sphereCount, bondCount) are updated; volume measures are not recomputed.
+OverlapReport resolveOverlaps(std::vector<Agglomerate>& agglomerates, double tolerance = 0.01);
+
 /// Seed ch. 7: every rigid sphere (centre, radius) becomes one of the templates (chosen at random),
 /// rotated by a uniformly random rotation and scaled to the sphere's radius. Deterministic for a seed.
 std::vector<Agglomerate> replaceSpheresWithTemplates(const std::vector<Vec3>& centers, const std::vector<double>& radii,

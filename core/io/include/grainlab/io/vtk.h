@@ -44,7 +44,8 @@ void writeLabelSurfacesVtp(const std::string& path, const LabelVolume& labels, c
 class PvdWriter {
  public:
   explicit PvdWriter(std::string pvdPath);
-  /// Records that `datasetPath` holds the state at `time` (part = block index for multi-part series).
+  /// Records that `datasetPath` (absolute, or relative to the working directory — not to the .pvd)
+  /// holds the state at `time` (part = block index); it is stored relative to the .pvd folder.
   void add(double time, const std::string& datasetPath, int part = 0);
   /// Writes (atomically) the collection so far; may be called repeatedly.
   void write() const;
