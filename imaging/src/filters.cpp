@@ -22,16 +22,6 @@ inline int mirror(int i, int n) {
 }
 }  // namespace
 
-void requireFiniteVolume(const Volume<float>& v, const std::string& what) {
-  for (std::size_t n = 0; n < v.size(); ++n)
-    if (!std::isfinite(v[n])) {
-      int i = static_cast<int>(n % v.nx()), j = static_cast<int>((n / v.nx()) % v.ny()),
-          k = static_cast<int>(n / (static_cast<std::size_t>(v.nx()) * v.ny()));
-      throwValue(what, "voxel (" + std::to_string(i) + "," + std::to_string(j) + "," + std::to_string(k) + ")",
-                 std::to_string(v[n]), "non-finite voxel value", "finite grey values");
-    }
-}
-
 Volume<float> gaussianFilter(const Volume<float>& v, double sigma) {
   if (!(sigma > 0) || v.empty()) return v;
   const int R = std::max(1, static_cast<int>(std::ceil(3.0 * sigma)));

@@ -1,6 +1,8 @@
 // VTK XML writers (appended raw binary, zlib compressed) and summary readers; .pvd collections.
 #include "grainlab/io/vtk.h"
 
+#include "grainlab/core/report.h"
+
 #include <vtkAppendPolyData.h>
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
@@ -350,26 +352,10 @@ void PvdWriter::add(double time, const std::string& datasetPath, int part) {
   mEntries.push_back(Entry{time, rel.empty() ? datasetPath : rel.generic_string(), part});
 }
 
-namespace {
-std::string xmlEscape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
-}  // namespace
-
 void PvdWriter::write() const {
   std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n";
   for (const auto& e : mEntries)
-    s += fmt::format("    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"{}\" file=\"{}\"/>\n", e.time, e.part, xmlEscape(e.file));
+    s += fmt::format("    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"{}\" file=\"{}\"/>\n", e.time, e.part, htmlEscape(e.file));
   s += "  </Collection>\n</VTKFile>\n";
   writeTextFileAtomic(mPath, s);
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "grainlab/core/volume.h"
+#include "grainlab/io/volume_io.h"
 
 namespace grainlab::imaging {
 
@@ -21,8 +22,8 @@ Volume<float> medianFilter(const Volume<float>& v, int radius);
 /// half-width ceil(2 sigmaSpatial). Smooths noise inside phases, keeps the grain/pore edges.
 Volume<float> bilateralFilter(const Volume<float>& v, double sigmaSpatial, double sigmaRange);
 
-/// Throws a Value error naming `what` and the first non-finite voxel index.
-void requireFiniteVolume(const Volume<float>& v, const std::string& what);
+/// NaN checks of grey volumes: io::requireFiniteVolume (grainlab/io/volume_io.h).
+using io::requireFiniteVolume;
 
 struct Histogram {
   double lo = 0.0, hi = 1.0;          ///< range covered by the bins
