@@ -698,6 +698,16 @@ void writeSimulationResult(const std::string& outDir, const SimulationResult& r,
     if (p.has_parent_path()) ensureDirectory(p.parent_path().string());
     writeScan(p.string(), s);
   }
+  if (fs::exists(d / "particles.pvd")) {
+    io::ParaviewView view;
+    view.title = fmt::format("{} simulated by grainlab: spheres coloured by fracture, force chains as tubes",
+                             testKindName(r.test));
+    view.particles = "particles.pvd";
+    view.colourBy = "fractured";
+    if (fs::exists(d / "contacts.pvd")) view.contacts = "contacts.pvd";
+    if (fs::exists(d / "walls.pvd")) view.walls = "walls.pvd";
+    io::writeParaviewScript((d / "view.py").string(), view);
+  }
   Json j;
   j["test"] = testKindName(r.test);
   j["completed"] = r.completed;

@@ -135,7 +135,7 @@ TEST(Segment, EmptyAndBadVolumes) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::Value);
-    EXPECT_NE(std::string(e.what()).find("(3,4,5)"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("voxel (3, 4, 5)"), std::string::npos);
   }
   // a single grain: one label
   Volume<float> one(30, 30, 30, 1e-5, Vec3::Zero(), 0.f);

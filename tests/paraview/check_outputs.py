@@ -98,6 +98,27 @@ def main():
             print(f"FAIL {name}: " + "; ".join(problems))
         else:
             print(f"OK {name}: {npts} points, arrays {pnames + cnames}, {len(steps)} steps, {frac:.1%} drawn")
+    # view scripts written beside the outputs must run and draw something
+    import runpy
+    for script in spec.get("scripts", []):
+        path = os.path.join(run_dir, script)
+        png = os.path.join(run_dir, "pv_script_" + script.replace("/", "_") + ".png")
+        saved = sys.argv
+        try:
+            sys.argv = [path, "--screenshot", png]
+            pv.ResetSession() if hasattr(pv, "ResetSession") else None
+            runpy.run_path(path, run_name="__main__")
+            frac, n = nonblank(png)
+            if frac < 0.005:
+                failures += 1
+                print(f"FAIL {script}: rendered image blank ({n} pixels)")
+            else:
+                print(f"OK {script}: view script rendered {frac:.1%} of the image")
+        except Exception as e:  # noqa: BLE001
+            failures += 1
+            print(f"FAIL {script}: {e!r}")
+        finally:
+            sys.argv = saved
     if not failures:
         print("ALL-OK")
     sys.stdout.flush()

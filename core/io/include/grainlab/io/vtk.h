@@ -81,3 +81,23 @@ struct PvdEntry {
 std::vector<PvdEntry> readPvd(const std::string& path);
 
 }  // namespace grainlab::io
+
+namespace grainlab::io {
+
+/// What a ParaView view script shows (paths relative to the script's folder; empty = not shown).
+struct ParaviewView {
+  std::string particles;      ///< .pvd/.vtu of spheres with a "radius" point array: sphere glyphs
+  std::string colourBy;       ///< point array to colour the spheres by ("fractured", "agglomerate_id", ...)
+  std::string contacts;       ///< .pvd/.vtp of lines with a cell array `forceArray`: tubes scaled by force
+  std::string forceArray = "normal_force";
+  std::string walls;          ///< .pvd/.vtp surfaces drawn translucent
+  std::string title;
+};
+
+/// Writes a pvpython script beside the outputs that opens a sensible view (seed Figs. 7.7, 9.5):
+/// spheres as glyphs scaled by radius and coloured by `colourBy`, force chains as tubes whose radius
+/// follows the force, walls translucent, camera reset, last time step. Use it as
+/// `paraview --script=view.py` (GUI) or `pvbatch view.py --screenshot out.png` (image). Atomic.
+void writeParaviewScript(const std::string& path, const ParaviewView& view);
+
+}  // namespace grainlab::io
