@@ -48,8 +48,12 @@ def open_data(name):
     return src
 
 
+focus = None
+r_mean = None
 if particles:
     p = open_data(particles)
+    rr = p.PointData['radius'].GetRange() if 'radius' in p.PointData.keys() else None
+    r_mean = 0.5 * (rr[0] + rr[1]) if rr else None
     glyph = pv.Glyph(registrationName='spheres', Input=p, GlyphType='Sphere')
     glyph.ScaleArray = ['POINTS', 'radius']
     glyph.ScaleFactor = 2.0
@@ -61,29 +65,45 @@ if particles:
         pv.ColorBy(d, ('POINTS', colour_by))
         d.RescaleTransferFunctionToDataRange(True, False)
         d.SetScalarBarVisibility(view, True)
+        try:
+            pv.GetScalarBar(pv.GetColorTransferFunction(colour_by), view).WindowLocation = 'Upper Right Corner'
+        except Exception:  # older ParaView: default placement
+            pass
+    focus = glyph
 if contacts:
     c = open_data(contacts)
     c2p = pv.CellDatatoPointData(registrationName='contact_forces', Input=c)
     tube = pv.Tube(registrationName='force_chains', Input=c2p)
     tube.Scalars = ['POINTS', force_array]
-    tube.VaryRadius = 'By Absolute Scalar'
+    tube.VaryRadius = 'By Scalar'  # Radius .. Radius x RadiusFactor over the force range
+    if r_mean:
+        tube.Radius = 0.08 * r_mean
+        tube.RadiusFactor = 5.0
     d = pv.Show(tube, view)
     pv.ColorBy(d, ('POINTS', force_array))
     d.RescaleTransferFunctionToDataRange(True, False)
+    if focus is None:
+        focus = tube
 if walls:
+    # platens and moulds are drawn larger than the specimen: shown faint, and not used for the camera
     w = open_data(walls)
     d = pv.Show(w, view)
-    d.Opacity = 0.2
+    d.Opacity = 0.08
 if last_time is not None:
     view.ViewTime = last_time
     pv.GetAnimationScene().AnimationTime = last_time
-pv.ResetCamera(view)
-# look at the specimen from the side (z up), slightly from above
-f = view.CameraFocalPoint
-dist = sum((a - b) ** 2 for a, b in zip(view.CameraPosition, f)) ** 0.5
-view.CameraPosition = [f[0], f[1] - dist, f[2] + 0.3 * dist]
-view.CameraViewUp = [0, 0, 1]
-pv.ResetCamera(view)
+if focus is not None:
+    focus.UpdatePipeline(last_time if last_time is not None else 0.0)
+    b = focus.GetDataInformation().GetBounds()
+    cx, cy, cz = 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])
+    size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
+    # from the side (z up), slightly from above
+    view.CameraFocalPoint = [cx, cy, cz]
+    view.CameraPosition = [cx, cy - 3.0 * size, cz + 1.0 * size]
+    view.CameraViewUp = [0, 0, 1]
+    view.CameraParallelProjection = 0
+else:
+    pv.ResetCamera(view)
 if shot:
     pv.SaveScreenshot(shot, view, ImageResolution=[900, 700])
     print('saved', shot)
