@@ -350,6 +350,7 @@ void runDemo(const DemoOptions& o) {
   summary["outputs"] = outputs;
   summary["provenance"] = Json::parse(Provenance::current().toJsonString());
   summary["paraview"] =
+      "paraview --script=dem/view.py   # ready view: sphere glyphs by radius, fracture colours, force-chain tubes\n"
       "paraview dem/particles.pvd   # Glyph (Sphere, Scale Array radius, factor 2), colour by fractured\n"
       "paraview dem/contacts.pvd    # Tube, radius by force\n"
       "paraview grain_surfaces.vtp labels.vti grey.vti";
