@@ -3,48 +3,18 @@
 #include <filesystem>
 
 #include "grainlab/core/csv.h"
+#include "grainlab/core/atomic_file.h"
 #include "grainlab/core/error.h"
 #include "grainlab/packing/agglomerate_io.h"
 #include "grainlab/packing/random_packing.h"
 
+#include "agglomerate_detail.h"
+
 namespace grainlab::packing {
-namespace {
-
-std::string joinPath(const std::string& dir, const char* name) { return (std::filesystem::path(dir) / name).string(); }
-
-void ensureDir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) throwIo(dir, "cannot create output directory: " + ec.message());
-}
-
-[[maybe_unused]] PackingKind kindFromName(const std::string& s, const std::string& file) {
-  if (s == "cubic") return PackingKind::Cubic;
-  if (s == "hcp") return PackingKind::Hcp;
-  if (s == "random") return PackingKind::Random;
-  throwFormat(file, "kind", s, "unknown packing kind", "cubic, hcp or random");
-}
-
-void checkAgglomerate(Agglomerate& a, const std::string& file) {
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!a.centers[i].allFinite()) throwValue(file, "x,y,z", "row " + std::to_string(i), "non-finite sphere centre", "finite numbers");
-    if (!(a.radii[i] > 0) || !std::isfinite(a.radii[i])) {
-      throwValue(file, "radius", std::to_string(a.radii[i]) + " (row " + std::to_string(i) + ")", "sphere radius must be positive", "> 0");
-    }
-  }
-  for (std::size_t b = 0; b < a.bonds.size(); ++b) {
-    const Bond& bd = a.bonds[b];
-    if (bd.i < 0 || bd.j < 0 || bd.i >= std::int32_t(a.size()) || bd.j >= std::int32_t(a.size()) || bd.i == bd.j) {
-      throwValue(file, "i,j", std::to_string(bd.i) + "," + std::to_string(bd.j) + " (row " + std::to_string(b) + ")",
-                 "bond index out of range", "0 <= i != j < " + std::to_string(a.size()));
-    }
-  }
-}
-
-}  // namespace
-
+using detail::checkAgglomerate;
+using detail::joinPath;
 void writeAgglomerateCsv(const std::string& dir, const Agglomerate& agg) {
-  ensureDir(dir);
+  ensureDirectory(dir);
   Table s({"x", "y", "z", "radius"});
   for (std::size_t i = 0; i < agg.size(); ++i) s.addRow({agg.centers[i].x(), agg.centers[i].y(), agg.centers[i].z(), agg.radii[i]});
   Table b({"i", "j"});

@@ -5,48 +5,19 @@
 #include <filesystem>
 
 #include "grainlab/core/csv.h"
+#include "grainlab/core/atomic_file.h"
 #include "grainlab/core/error.h"
 #include "grainlab/io/hdf5.h"
 #include "grainlab/io/vtk.h"
 
+#include "agglomerate_detail.h"
+
 namespace grainlab::packing {
-namespace {
-
-std::string joinPath(const std::string& dir, const char* name) { return (std::filesystem::path(dir) / name).string(); }
-
-[[maybe_unused]] void ensureDir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) throwIo(dir, "cannot create output directory: " + ec.message());
-}
-
-PackingKind kindFromName(const std::string& s, const std::string& file) {
-  if (s == "cubic") return PackingKind::Cubic;
-  if (s == "hcp") return PackingKind::Hcp;
-  if (s == "random") return PackingKind::Random;
-  throwFormat(file, "kind", s, "unknown packing kind", "cubic, hcp or random");
-}
-
-[[maybe_unused]] void checkAgglomerate(Agglomerate& a, const std::string& file) {
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!a.centers[i].allFinite()) throwValue(file, "x,y,z", "row " + std::to_string(i), "non-finite sphere centre", "finite numbers");
-    if (!(a.radii[i] > 0) || !std::isfinite(a.radii[i])) {
-      throwValue(file, "radius", std::to_string(a.radii[i]) + " (row " + std::to_string(i) + ")", "sphere radius must be positive", "> 0");
-    }
-  }
-  for (std::size_t b = 0; b < a.bonds.size(); ++b) {
-    const Bond& bd = a.bonds[b];
-    if (bd.i < 0 || bd.j < 0 || bd.i >= std::int32_t(a.size()) || bd.j >= std::int32_t(a.size()) || bd.i == bd.j) {
-      throwValue(file, "i,j", std::to_string(bd.i) + "," + std::to_string(bd.j) + " (row " + std::to_string(b) + ")",
-                 "bond index out of range", "0 <= i != j < " + std::to_string(a.size()));
-    }
-  }
-}
-
-}  // namespace
-
+using detail::checkAgglomerate;
+using detail::joinPath;
+using detail::kindFromName;
 void writeAgglomerateH5(const std::string& dir, const Agglomerate& agg) {
-  ensureDir(dir);
+  ensureDirectory(dir);
   io::H5File f(joinPath(dir, "agglomerate.h5"), io::H5File::Mode::Create);
   f.createGroup("/agglomerate");
   Table s({"x", "y", "z", "radius"});
@@ -78,7 +49,7 @@ void writeAgglomerateH5(const std::string& dir, const Agglomerate& agg) {
 }
 
 void writeAgglomerateVtp(const std::string& dir, const Agglomerate& agg) {
-  ensureDir(dir);
+  ensureDirectory(dir);
   std::vector<std::pair<int, int>> lines;
   lines.reserve(agg.bonds.size());
   std::vector<double> mult;
