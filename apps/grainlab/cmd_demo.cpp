@@ -26,7 +26,7 @@ void registerDemo(CLI::App& app) {
   demo->add_option("--grains", opts->grains, "number of synthetic grains")->check(CLI::Range(2, 500));
   demo->add_option("--seed", opts->seed, "random seed of the synthetic sample");
   demo->add_option("--strain", opts->finalStrain, "final axial strain of the compression")->check(CLI::Range(0.001, 0.3));
-  demo->add_option("--threads", opts->threads, "threads for the DEM (0 = all cores)")->check(CLI::NonNegativeNumber);
+  demo->add_option("--threads", opts->threads, "threads for the DEM (0 = all cores; default 1: 2 threads only pay on an otherwise idle machine, see bench/RESULTS.md)")->check(CLI::NonNegativeNumber);
   demo->callback([opts] {
     if (globals().quiet) setVerbosity(Verbosity::Quiet);
     if (globals().verbose) setVerbosity(Verbosity::Verbose);

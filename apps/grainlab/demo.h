@@ -11,7 +11,7 @@ struct DemoOptions {
   int grains = 30;
   std::uint64_t seed = 7;
   double finalStrain = 0.10;
-  int threads = 0;
+  int threads = 1;
 };
 
 /// Runs every stage for real and writes the outputs listed in README.md ("grainlab demo").

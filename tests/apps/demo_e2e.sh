@@ -4,7 +4,7 @@
 set -euo pipefail
 exe="$1"; out="$2"
 rm -rf "$out"
-"$exe" --quiet demo --out "$out" --grains 14 --strain 0.02 --threads 2
+"$exe" --quiet demo --out "$out" --grains 14 --strain 0.04 --threads 1
 fail=0
 for f in grey.h5 grey.vti labels.h5 labels.vti grain_surfaces.vtp grains.csv contacts.csv agglomerates.vtu \
          stress_strain.csv summary.json report.html dem/load.csv dem/particles.pvd dem/contacts.pvd dem/walls.pvd \
