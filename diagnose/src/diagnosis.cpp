@@ -188,7 +188,10 @@ double fromUnit(double u, const Bound& b) {
 /// High-fidelity fit: stiffness rescaled from one run (stresses of a strain-controlled test scale
 /// with the contact stiffness), then Levenberg–Marquardt with forward differences, each iteration's
 /// k perturbed runs and two trial steps (λ, 10λ) run in parallel.
-FitResult refineFit(Context& h, ModelState s, const std::vector<FitParam>& params, int iterations, double step) {
+/// `reserveRuns`: new simulations that must stay affordable after each iteration (the budget guard
+/// keeps them for a later, more important fit).
+FitResult refineFit(Context& h, ModelState s, const std::vector<FitParam>& params, int iterations, double step,
+                    int reserveRuns = 0) {
   FitResult fr;
   for (auto& p : params) fr.fitted.push_back(p.name);
   const double emax = h.strainMax;
@@ -223,7 +226,7 @@ FitResult refineFit(Context& h, ModelState s, const std::vector<FitParam>& param
   fr.evaluations = 1;
   double lambda = 1e-2;
   Eigen::MatrixXd Jlast;
-  for (int it = 0; it < iterations && k > 0 && h.affords(static_cast<int>(k) + 2); ++it) {
+  for (int it = 0; it < iterations && k > 0 && h.affords(static_cast<int>(k) + 2 + reserveRuns); ++it) {
     std::vector<ModelState> pts;
     std::vector<double> hs(k);
     for (std::size_t i = 0; i < k; ++i) {
@@ -530,7 +533,19 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
       ModelState b0 = d.baseline.state;
       for (const auto& [name, r] : refine->baselineParameters())
         if (!b0.params.count(name)) b0.params[name] = r.initial;
-      rf.baseline = refineFit(h, b0, hbase, opt.refineIterations, opt.refineStep);
+      // Budget order: the effect's fit (what the diagnosis reports) comes first. The baseline's own
+      // Levenberg–Marquardt iterations run only while the effect fit's runs (stiffness rescale, its
+      // start, refineIterations × (k + 2)) stay affordable; a less-converged baseline only makes the
+      // ΔBIC larger (the note then says so); the effect's parameters do not depend on it.
+      int reserve = 0;
+      if (!d.missing.empty()) {
+        std::size_t kfin = hbase.size();
+        for (const auto& m : d.missing) kfin += effectFitParams(*findEffect(m.name)).size();
+        reserve = 2 + opt.refineIterations * static_cast<int>(kfin + 2);
+      }
+      rf.baseline = refineFit(h, b0, hbase, opt.refineIterations, opt.refineStep, reserve);
+      const bool baselineCut = h.exhausted;
+      h.exhausted = false;  // a baseline cut short by the reserve is not an exhausted budget
       rf.mismatches = locateMismatches(rf.baseline.misfit, opt.severityThreshold);
       rf.baselineObs = h.observables(rf.baseline.state);
       if (d.missing.empty()) {
@@ -550,6 +565,8 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
       rf.finalObs = h.observables(rf.final.state);
       rf.completed = !h.exhausted;
       rf.note = rf.completed ? "completed" : "time budget ran out during the high-fidelity stage; values are those reached";
+      if (baselineCut)
+        rf.note += "; the baseline re-fit stopped early to leave the budget to the effect's fit (its misfit may be overstated)";
     } catch (const Error& e) {
       rf.completed = false;
       rf.note = std::string("high-fidelity stage failed: ") + e.what();
