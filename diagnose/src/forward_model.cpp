@@ -81,19 +81,8 @@ class DemSimulator final : public Simulator {
     for (int a = 0; a < 3; ++a) out.setup.boxMin[a] = s.boxMin[a], out.setup.boxMax[a] = s.boxMax[a];
     out.setup.density = mExp.density;
     for (const auto& sc : r.scans) {
-      Scan o;
-      o.axialStrain = sc.axialStrain;
-      o.hasOrientation = sc.hasOrientation;
-      o.hasFractured = sc.hasFractured;
-      for (std::size_t i = 0; i < sc.size(); ++i) {
-        ScanGrain g;
-        g.id = sc.ids[i];
-        g.x = sc.positions[i].x(), g.y = sc.positions[i].y(), g.z = sc.positions[i].z();
-        g.radius = sc.radii[i];
-        if (sc.hasOrientation) g.qw = sc.orientations[i].w(), g.qx = sc.orientations[i].x(), g.qy = sc.orientations[i].y(), g.qz = sc.orientations[i].z();
-        if (sc.hasFractured) g.fractured = sc.fractured[i];
-        o.grains.push_back(g);
-      }
+      Scan o = fromDemScan(sc);
+      o.file.clear();  // simulated scans have no file in the bundle
       out.scans.push_back(std::move(o));
     }
     return out;

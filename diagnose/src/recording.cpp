@@ -47,23 +47,27 @@ Recording readRecording(const std::string& dir) {
     if (!(eps[i] > eps[i - 1]))
       throwValue(lp, fmt::format("axial_strain (row {})", i + 2), fmt::format("{}", eps[i]), "axial strain must increase");
   for (const dem::Scan& sc : e.scans) {
-    Scan o;
-    o.file = sc.file;
-    o.axialStrain = sc.axialStrain;
-    o.hasOrientation = sc.hasOrientation;
-    o.hasFractured = sc.hasFractured;
-    for (std::size_t i = 0; i < sc.size(); ++i) {
-      ScanGrain g;
-      g.id = sc.ids[i];
-      g.x = sc.positions[i].x(), g.y = sc.positions[i].y(), g.z = sc.positions[i].z();
-      g.radius = sc.radii[i];
-      if (sc.hasOrientation) g.qw = sc.orientations[i].w(), g.qx = sc.orientations[i].x(), g.qy = sc.orientations[i].y(), g.qz = sc.orientations[i].z();
-      if (sc.hasFractured) g.fractured = sc.fractured[i];
-      o.grains.push_back(g);
-    }
-    rec.scans.push_back(std::move(o));
+    rec.scans.push_back(fromDemScan(sc));
   }
   return rec;
+}
+
+Scan fromDemScan(const dem::Scan& sc) {
+  Scan o;
+  o.file = sc.file;
+  o.axialStrain = sc.axialStrain;
+  o.hasOrientation = sc.hasOrientation;
+  o.hasFractured = sc.hasFractured;
+  for (std::size_t i = 0; i < sc.size(); ++i) {
+    ScanGrain g;
+    g.id = sc.ids[i];
+    g.x = sc.positions[i].x(), g.y = sc.positions[i].y(), g.z = sc.positions[i].z();
+    g.radius = sc.radii[i];
+    if (sc.hasOrientation) g.qw = sc.orientations[i].w(), g.qx = sc.orientations[i].x(), g.qy = sc.orientations[i].y(), g.qz = sc.orientations[i].z();
+    if (sc.hasFractured) g.fractured = sc.fractured[i];
+    o.grains.push_back(g);
+  }
+  return o;
 }
 
 void writeRecording(const Recording& rec, const std::string& dir) {

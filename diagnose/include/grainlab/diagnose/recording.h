@@ -62,6 +62,12 @@ struct Recording {
 /// test, non-finite cell, radius <= 0, duplicate grain id, ...).
 Recording readRecording(const std::string& dir);
 
+}  // namespace grainlab::diagnose
+namespace grainlab::dem { struct Scan; }
+namespace grainlab::diagnose {
+/// A dem::Scan (bundle reader / simulation output) as diagnose's Scan.
+Scan fromDemScan(const dem::Scan& scan);
+
 /// Writes a bundle (experiment.json, load.csv, scan_NNN.csv) atomically file by file into dir.
 void writeRecording(const Recording& rec, const std::string& dir);
 
