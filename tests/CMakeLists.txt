@@ -25,7 +25,7 @@ add_test(NAME demo_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/demo_e2e.
 set_tests_properties(demo_end_to_end PROPERTIES FIXTURES_SETUP demo_out TIMEOUT 900 LABELS "apps;e2e" RUN_SERIAL TRUE)
 add_test(NAME demo_outputs_in_paraview
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_paraview.sh ${DEMO_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/apps/demo_paraview_spec.json)
-set_tests_properties(demo_outputs_in_paraview PROPERTIES FIXTURES_REQUIRED demo_out SKIP_RETURN_CODE 77 TIMEOUT 600
+set_tests_properties(demo_outputs_in_paraview PROPERTIES FIXTURES_REQUIRED demo_out SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE
                      LABELS "apps;e2e;paraview")
 add_test(NAME demo_report_in_chromium COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report_chromium.sh ${DEMO_OUT}/report.html 3)
 set_tests_properties(demo_report_in_chromium PROPERTIES FIXTURES_REQUIRED demo_out SKIP_RETURN_CODE 77 TIMEOUT 300

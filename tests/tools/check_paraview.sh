@@ -20,9 +20,21 @@ if [[ -z "$xvfb" ]]; then echo "SKIP: xvfb-run not found (Debian package xvfb)";
 export PYTHONPATH="${pvpy}${PYTHONPATH:+:$PYTHONPATH}"
 # pvbatch aborts at exit in some builds after a successful script; trust the script's own verdict line
 log="$(mktemp)"
+# 24-bit screen (xvfb-run's default is 8-bit, which some GLX visual choices refuse); one retry when
+# pvbatch dies before checking anything (a display that was not ready), never when a check failed.
+run_checks() {
+  timeout 300 "$xvfb" -a -s "-screen 0 1280x1024x24" "$pvbatch" --force-offscreen-rendering \
+    "$here/../paraview/check_outputs.py" "$run_dir" "$spec" >"$log" 2>&1
+}
 set +e
-timeout 300 "$xvfb" -a "$pvbatch" --force-offscreen-rendering "$here/../paraview/check_outputs.py" "$run_dir" "$spec" >"$log" 2>&1
+run_checks
 rc=$?
+if [[ $rc -ne 0 ]] && ! grep -qE "^(OK|FAIL) " "$log"; then
+  echo "pvbatch exited with $rc before any check; retrying once"
+  sleep 2
+  run_checks
+  rc=$?
+fi
 set -e
 grep -E "^(OK|FAIL) " "$log" || true
 if grep -q "^FAIL " "$log"; then tail -n 20 "$log"; rm -f "$log"; exit 1; fi
