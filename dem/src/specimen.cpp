@@ -37,6 +37,42 @@ std::vector<double> radiiForVoidRatio(const std::vector<double>& radii, double c
   return out;
 }
 
+namespace {
+/// Adds an agglomerate's sub-spheres (density `dens`, agglomerate index gi, ids from nextId) and its
+/// bonds (from the options' template; stiffness from the bond modulus when given) to the specimen.
+void appendAgglomerate(Specimen& sp, const packing::Agglomerate& a, std::int32_t gi, double dens,
+                       const SpecimenOptions& o, std::int64_t& nextId, std::vector<std::int64_t>& mem,
+                       const std::string& what) {
+  const Index first = static_cast<Index>(sp.scene.particles.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    SphereSpec s;
+    s.position = a.centers[k];
+    s.radius = a.radii[k];
+    s.density = dens;
+    s.agglomerate = gi;
+    s.id = nextId;
+    sp.scene.particles.add(s);
+    mem.push_back(nextId++);
+    sp.grainOfParticleId.push_back(gi);
+  }
+  for (const auto& b : a.bonds) {
+    if (b.i < 0 || b.j < 0 || static_cast<std::size_t>(b.i) >= a.size() || static_cast<std::size_t>(b.j) >= a.size())
+      throwValue({}, what + ".bonds", fmt::format("{},{}", b.i, b.j), "bond index outside the agglomerate");
+    BondSpec s = o.bondTemplate;
+    s.i = first + b.i;
+    s.j = first + b.j;
+    s.radiusMultiplier = b.radiusMultiplier;
+    s.agglomerate = gi;
+    if (o.bondModulus > 0) {
+      s.kn = bondStiffnessFromModulus(o.bondModulus, a.radii[b.i], a.radii[b.j]);
+      s.ks = s.kn / o.bondStiffnessRatio;
+    }
+    sp.scene.bonds.add(s, sp.scene.particles);
+  }
+  sp.initialBonds.push_back(a.bonds.size());
+}
+}  // namespace
+
 Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const SpecimenOptions& o) {
   if (scan.size() == 0) throwValue(scan.file, "grains", "0", "scan has no grains", "at least one grain");
   if (!(o.density > 0)) throwValue({}, "density", fmt::format("{}", o.density), "must be positive", "> 0 kg/m^3");
@@ -87,31 +123,7 @@ Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const
       double vsum = 0;
       for (double r : a.radii) vsum += sphereVolume(r);
       const double dens = o.density * sphereVolume(R) / vsum;  // agglomerate mass = grain mass
-      const Index first = static_cast<Index>(sp.scene.particles.size());
-      for (std::size_t k = 0; k < a.size(); ++k) {
-        SphereSpec s;
-        s.position = a.centers[k];
-        s.radius = a.radii[k];
-        s.density = dens;
-        s.agglomerate = gi;
-        s.id = nextId;
-        sp.scene.particles.add(s);
-        mem.push_back(nextId++);
-        sp.grainOfParticleId.push_back(gi);
-      }
-      for (const auto& b : a.bonds) {
-        BondSpec s = o.bondTemplate;
-        s.i = first + b.i;
-        s.j = first + b.j;
-        s.radiusMultiplier = b.radiusMultiplier;
-        s.agglomerate = gi;
-        if (o.bondModulus > 0) {
-          s.kn = bondStiffnessFromModulus(o.bondModulus, a.radii[b.i], a.radii[b.j]);
-          s.ks = s.kn / o.bondStiffnessRatio;
-        }
-        sp.scene.bonds.add(s, sp.scene.particles);
-      }
-      sp.initialBonds.push_back(a.bonds.size());
+      appendAgglomerate(sp, a, gi, dens, o, nextId, mem, "grain " + std::to_string(scan.ids[g]));
     }
     sp.members.push_back(std::move(mem));
   }
@@ -143,33 +155,7 @@ Specimen specimenFromAgglomerates(const std::vector<packing::Agglomerate>& aggs,
     sp.grainRadius.push_back(std::cbrt(3.0 * vg / (4.0 * M_PI)));
     const double dens = o.density * (a.fidelity.densityFactor > 0 ? a.fidelity.densityFactor : 1.0);
     std::vector<std::int64_t> mem;
-    const Index first = static_cast<Index>(sp.scene.particles.size());
-    for (std::size_t k = 0; k < a.size(); ++k) {
-      SphereSpec s;
-      s.position = a.centers[k];
-      s.radius = a.radii[k];
-      s.density = dens;
-      s.agglomerate = gi;
-      s.id = nextId;
-      sp.scene.particles.add(s);
-      mem.push_back(nextId++);
-      sp.grainOfParticleId.push_back(gi);
-    }
-    for (const auto& b : a.bonds) {
-      if (b.i < 0 || b.j < 0 || static_cast<std::size_t>(b.i) >= a.size() || static_cast<std::size_t>(b.j) >= a.size())
-        throwValue({}, fmt::format("agglomerates[{}].bonds", g), fmt::format("{},{}", b.i, b.j), "bond index outside the agglomerate");
-      BondSpec s = o.bondTemplate;
-      s.i = first + b.i;
-      s.j = first + b.j;
-      s.radiusMultiplier = b.radiusMultiplier;
-      s.agglomerate = gi;
-      if (o.bondModulus > 0) {
-        s.kn = bondStiffnessFromModulus(o.bondModulus, a.radii[b.i], a.radii[b.j]);
-        s.ks = s.kn / o.bondStiffnessRatio;
-      }
-      sp.scene.bonds.add(s, sp.scene.particles);
-    }
-    sp.initialBonds.push_back(a.bonds.size());
+    appendAgglomerate(sp, a, gi, dens, o, nextId, mem, fmt::format("agglomerates[{}]", g));
     sp.members.push_back(std::move(mem));
   }
   assignAgglomerateStrengths(sp.scene.bonds, o.tensileMean, o.tensileSd, o.shearMean, o.shearSd, o.seed);
