@@ -590,8 +590,8 @@ void Simulation::stageRecord() {
     if ((mStep + 1) % interval == 0) rec->record(*this);
 }
 
-std::vector<ContactInfo> Simulation::contacts() const {
-  std::vector<ContactInfo> out;
+void Simulation::forEachTouching(const std::function<void(const ContactInput&, const ContactHistory&, std::size_t,
+                                                         std::int64_t, std::int64_t, const Vec3&)>& fn) const {
   const auto& P = mScene.particles;
   const auto& row = mNeighbors.rowStart();
   const auto& J = mNeighbors.partner();
@@ -607,13 +607,7 @@ std::vector<ContactInfo> Simulation::contacts() const {
       in.normal = d / dist; in.overlap = ov; in.ra = P.radius[i]; in.rb = P.radius[j];
       in.meff = s * P.mass[i] * P.mass[j] / (P.mass[i] + P.mass[j]);
       in.vrel = Vec3::Zero(); in.wrel = Vec3::Zero(); in.dt = 0;
-      ContactHistory h = H[k];
-      ContactOutput o;
-      mContactLaw->compute(in, h, o);
-      ContactInfo c;
-      c.i = i; c.j = j; c.normal = in.normal; c.overlap = ov; c.force = o.force;
-      c.point = P.position(i) + (P.radius[i] - 0.5 * ov) * in.normal;
-      out.push_back(c);
+      fn(in, H[k], i, static_cast<std::int64_t>(j), -1, P.position(i) + (P.radius[i] - 0.5 * ov) * in.normal);
     }
   const auto& wrow = mNeighbors.wallStart();
   const auto& wp = mNeighbors.wallParticle();
@@ -626,13 +620,24 @@ std::vector<ContactInfo> Simulation::contacts() const {
       ContactInput in;
       in.normal = nn; in.overlap = ov; in.ra = 0; in.rb = P.radius[i]; in.meff = s * P.mass[i];
       in.vrel = Vec3::Zero(); in.wrel = Vec3::Zero(); in.dt = 0; in.wall = &mScene.walls[w];
-      ContactHistory h = WH[k];
-      ContactOutput o;
-      mContactLaw->compute(in, h, o);
-      ContactInfo c;
-      c.i = i; c.wall = w; c.normal = nn; c.overlap = ov; c.force = o.force; c.point = cp;
-      out.push_back(c);
+      fn(in, WH[k], i, -1, static_cast<std::int64_t>(w), cp);
     }
+}
+
+std::vector<ContactInfo> Simulation::contacts() const {
+  std::vector<ContactInfo> out;
+  forEachTouching([&](const ContactInput& in, const ContactHistory& hist, std::size_t i, std::int64_t j, std::int64_t w,
+                      const Vec3& point) {
+    ContactHistory h = hist;
+    ContactOutput o;
+    mContactLaw->compute(in, h, o);
+    ContactInfo c;
+    c.i = i;
+    if (j >= 0) c.j = j;
+    if (w >= 0) c.wall = w;
+    c.normal = in.normal; c.overlap = in.overlap; c.force = o.force; c.point = point;
+    out.push_back(c);
+  });
   return out;
 }
 
@@ -645,31 +650,8 @@ EnergyReport Simulation::energy() const {
     e.kineticRotational += 0.5 * P.inertia[k] * (P.wx[k] * P.wx[k] + P.wy[k] * P.wy[k] + P.wz[k] * P.wz[k]);
     e.gravitational -= P.mass[k] * g.dot(P.position(k));
   }
-  const auto& row = mNeighbors.rowStart();
-  const auto& J = mNeighbors.partner();
-  const auto& H = mNeighbors.history();
-  for (std::size_t i = 0; i + 1 < row.size(); ++i)
-    for (auto k = row[i]; k < row[i + 1]; ++k) {
-      const std::size_t j = J[k];
-      const Vec3 d = P.position(j) - P.position(i);
-      const double dist = d.norm(), ov = P.radius[i] + P.radius[j] - dist;
-      if (ov <= 0) continue;
-      ContactInput in;
-      in.normal = d / dist; in.overlap = ov; in.ra = P.radius[i]; in.rb = P.radius[j];
-      e.contactStrain += mContactLaw->strainEnergy(in, H[k]);
-    }
-  const auto& wrow = mNeighbors.wallStart();
-  const auto& wp = mNeighbors.wallParticle();
-  const auto& WH = mNeighbors.wallHistory();
-  for (std::size_t w = 0; w + 1 < wrow.size() && w < mScene.walls.size(); ++w)
-    for (auto k = wrow[w]; k < wrow[w + 1]; ++k) {
-      const std::size_t i = wp[k];
-      double ov; Vec3 nn, cp;
-      if (!mScene.walls[w].distance(P.position(i), P.radius[i], 0, ov, nn, cp) || ov <= 0) continue;
-      ContactInput in;
-      in.normal = nn; in.overlap = ov; in.ra = 0; in.rb = P.radius[i]; in.wall = &mScene.walls[w];
-      e.contactStrain += mContactLaw->strainEnergy(in, WH[k]);
-    }
+  forEachTouching([&](const ContactInput& in, const ContactHistory& h, std::size_t, std::int64_t, std::int64_t,
+                      const Vec3&) { e.contactStrain += mContactLaw->strainEnergy(in, h); });
   for (std::size_t b = 0; b < mScene.bonds.size(); ++b) e.bondStrain += mBondLaw->strainEnergy(mScene.bonds, b);
   e.localDampingDissipated = mDampingWork;
   return e;

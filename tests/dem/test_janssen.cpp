@@ -95,7 +95,9 @@ TEST(Janssen, SiloStressProfileWithWallFriction) {
   const double K = D / (4 * muEff * bestL);
   for (int b = 0; b < nb; ++b) {
     const double pred = sigmaInf * (1 - std::exp(-depth[b] / bestL));
-    if (depth[b] > 0.5 * bestL) EXPECT_NEAR(sh[b] / pred, 1.0, 0.10) << "bin " << b << " depth " << depth[b];
+    if (depth[b] > 0.5 * bestL) {
+      EXPECT_NEAR(sh[b] / pred, 1.0, 0.10) << "bin " << b << " depth " << depth[b];
+    }
   }
   // bottom force vs Janssen with the fitted K
   const double fbJanssen = std::numbers::pi * Rc * Rc * rhoB * g * bestL * (1 - std::exp(-H / bestL));

@@ -136,6 +136,11 @@ class Simulation {
   void stageRecord();
 
  private:
+  /// Calls fn(in, history, i, j, wall, point) for every touching sphere pair (wall = -1) and every
+  /// sphere-wall contact (j = -1) of the current neighbour lists, with a static ContactInput
+  /// (geometry, radii, effective mass; zero relative velocity and dt).
+  void forEachTouching(const std::function<void(const ContactInput&, const ContactHistory&, std::size_t, std::int64_t,
+                                                std::int64_t, const Vec3&)>& fn) const;
   double integrateParallel(bool predict);
   void reduceBuffers();
   Scene mScene;
