@@ -13,6 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(GRAINLAB_BUILD_TESTS "Build the unit tests" ON)
 option(GRAINLAB_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(GRAINLAB_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything with ASan+UBSan)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -27,6 +28,12 @@ include(GrainlabModule)
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 if(GRAINLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(GRAINLAB_FUZZ)
+  # coverage instrumentation for libFuzzer in every library; the fuzz executables add -fsanitize=fuzzer
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -50,4 +57,8 @@ add_subdirectory(samples)
 
 if(GRAINLAB_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+
+if(GRAINLAB_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -23,5 +23,8 @@ function(grainlab_test)
     GRAINLAB_SOURCE_DIR="${GRAINLAB_SOURCE_DIR}")
   gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+      # OpenMP threads sleep at barriers instead of spinning (docs/performance.md): a multi-thread test
+      # no longer runs 20x slower while ctest -j runs other tests on the same cores
+      ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE"
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()

@@ -26,3 +26,10 @@ else()
   target_include_directories(grainlab_io INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/io/include)
   target_link_libraries(grainlab_io INTERFACE grainlab::core)
 endif()
+
+# TBB's concurrent_hash_map (instantiated through OpenVDB's headers in vdb.cpp) keeps small integer
+# sentinels in its node pointers, which UBSan's alignment check reports as a misaligned downcast inside
+# /usr/include/oneapi/tbb; with the fatal sanitizer builds this is third-party UB we cannot fix here.
+if(GRAINLAB_SANITIZE OR GRAINLAB_FUZZ)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/src/vdb.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)
+endif()

@@ -30,3 +30,46 @@ set_tests_properties(demo_outputs_in_paraview PROPERTIES FIXTURES_REQUIRED demo_
 add_test(NAME demo_report_in_chromium COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report_chromium.sh ${DEMO_OUT}/report.html 3)
 set_tests_properties(demo_report_in_chromium PROPERTIES FIXTURES_REQUIRED demo_out SKIP_RETURN_CODE 77 TIMEOUT 300
                      LABELS "apps;e2e;chromium")
+
+# Issue 8 (outputs): every kind of output from small real runs (imaging, pack, simulate with broken
+# bonds, weibull, xrd load-series, reports), opened in ParaView (arrays, time steps, non-blank renders,
+# the view scripts) and the reports in headless Chromium. docs/outputs.md.
+set(OUTPUTS_OUT ${CMAKE_CURRENT_BINARY_DIR}/outputs-e2e)
+add_test(NAME outputs_end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/outputs_e2e.sh $<TARGET_FILE:grainlab> ${OUTPUTS_OUT})
+set_tests_properties(outputs_end_to_end PROPERTIES FIXTURES_SETUP outputs_out TIMEOUT 600 LABELS "apps;e2e" RUN_SERIAL TRUE)
+add_test(NAME outputs_in_paraview
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_paraview.sh ${OUTPUTS_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/apps/outputs_paraview_spec.json)
+set_tests_properties(outputs_in_paraview PROPERTIES FIXTURES_REQUIRED outputs_out SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE
+                     LABELS "apps;e2e;paraview")
+foreach(run sim weibull img xrd pack)
+  if(run STREQUAL "weibull")
+    set(min_images 2)
+  elseif(run STREQUAL "sim" OR run STREQUAL "img")
+    set(min_images 3)
+  else()
+    set(min_images 1)
+  endif()
+  add_test(NAME outputs_report_${run}_in_chromium
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_report_chromium.sh ${OUTPUTS_OUT}/${run}/report.html ${min_images})
+  set_tests_properties(outputs_report_${run}_in_chromium PROPERTIES FIXTURES_REQUIRED outputs_out SKIP_RETURN_CODE 77 TIMEOUT 300
+                       LABELS "apps;e2e;chromium")
+endforeach()
+
+# Checkpoint/restart of `grainlab simulate` (docs/checkpoint.md): SIGKILL at a random moment and SIGINT,
+# then --resume, end bitwise equal to an uninterrupted run (same thread count).
+add_test(NAME simulate_kill_resume
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/kill_resume.sh $<TARGET_FILE:grainlab> ${CMAKE_CURRENT_BINARY_DIR}/kill-resume
+                 ${GRAINLAB_SHARED_DIR}/experiments/P1_wall_friction_public)
+set_tests_properties(simulate_kill_resume PROPERTIES TIMEOUT 300 LABELS "apps;checkpoint")
+
+# diagnose's simulations over MPI ranks give the same diagnosis as threads (distributed.h)
+add_test(NAME diagnose_over_mpi
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_mpi_diagnose.sh $<TARGET_FILE:grainlab>
+                 ${GRAINLAB_SHARED_DIR}/experiments/P1_wall_friction_public ${CMAKE_CURRENT_BINARY_DIR}/mpi-diagnose)
+set_tests_properties(diagnose_over_mpi PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "diagnose;mpi")
+
+# OpenVDB's headers instantiate TBB's concurrent_hash_map in this TU too (see core/CMakeLists.txt:
+# third-party UB that UBSan's alignment check reports)
+if(GRAINLAB_SANITIZE OR GRAINLAB_FUZZ)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/test_vdb.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)
+endif()

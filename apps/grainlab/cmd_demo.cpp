@@ -3,17 +3,26 @@
 
 #include "commands.h"
 #include "demo.h"
+#include "outputs.h"
 #include "grainlab/core/progress.h"
 #include "grainlab/core/report.h"
 
 namespace grainlab::cli {
 
 void registerDemo(CLI::App& app) {
-  auto* report = app.add_subcommand("report", "Build RUN_DIR/report.html from a grainlab run folder (summary.json + plots)");
+  auto* report = app.add_subcommand(
+      "report",
+      "Build RUN_DIR/report.html from any grainlab run folder (demo, simulate, weibull, track, xrd load-series, diagnose, "
+      "pack, imaging outputs): gnuplot figures in RUN_DIR/figures/ (stress-strain, load-displacement top vs bottom, "
+      "fracture vs strain, residual maps, Weibull plot, rotation/translation histograms, eps_zz vs load), ParaView "
+      "renders of the view scripts, and the key numbers (a diagnose folder keeps its report.html: run_report.html)");
   auto runDir = std::make_shared<std::string>();
-  report->add_option("RUN_DIR", *runDir, "folder written by a grainlab command (demo, simulate, diagnose, ...)")->required();
-  report->callback([runDir] {
-    std::string out = buildRunReport(*runDir);
+  auto ropt = std::make_shared<RunReportOptions>();
+  report->add_option("RUN_DIR", *runDir, "folder written by a grainlab command")->required();
+  report->add_flag("!--no-plots", ropt->plots, "no gnuplot figures");
+  report->add_flag("!--no-renders", ropt->renders, "no ParaView renders of the view scripts");
+  report->callback([runDir, ropt] {
+    std::string out = buildAnyRunReport(*runDir, *ropt);
     fmt::print("{}\n", out);
   });
 

@@ -2,18 +2,55 @@
 // fit it and report before/after (diagnose/, docs/diagnose.md).
 #include <fmt/format.h>
 
+#include <chrono>
 #include <memory>
+#include <mutex>
 
 #include "commands.h"
 #include "grainlab/core/error.h"
+#include "grainlab/core/progress.h"
 #include "grainlab/diagnose/column_model.h"
 #include "grainlab/diagnose/diagnosis.h"
+#include "grainlab/diagnose/distributed.h"
 #include "grainlab/diagnose/forward_model.h"
 #include "grainlab/diagnose/report.h"
 
 namespace grainlab::cli {
 
 namespace {
+/// Progress of a diagnosis on stderr (terminal only, progress.h): share of the wall-clock budget used,
+/// simulations run and their rate. Wraps the forward models; the Evaluator calls them from several threads.
+class ProgressSimulator : public grainlab::diagnose::Simulator {
+ public:
+  struct Shared {
+    std::mutex mutex;
+    std::unique_ptr<Progress> bar;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    double budgetSeconds = 1;
+    int runs = 0;
+  };
+  ProgressSimulator(std::unique_ptr<Simulator> inner, std::shared_ptr<Shared> shared)
+      : mInner(std::move(inner)), mShared(std::move(shared)) {}
+  std::string name() const override { return mInner->name(); }
+  grainlab::diagnose::Recording run(const grainlab::diagnose::ModelState& s) const override {
+    auto r = mInner->run(s);
+    std::lock_guard<std::mutex> lock(mShared->mutex);
+    ++mShared->runs;
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - mShared->start).count();
+    const double done = std::min(el, mShared->budgetSeconds);
+    mShared->bar->update(static_cast<std::uint64_t>(10.0 * done),
+                         fmt::format("{} simulations ({:.2g}/s)", mShared->runs, el > 0 ? mShared->runs / el : 0.0));
+    return r;
+  }
+  std::set<std::string> predicts() const override { return mInner->predicts(); }
+  std::set<std::string> supportsEffects() const override { return mInner->supportsEffects(); }
+  std::map<std::string, ParamRange> baselineParameters() const override { return mInner->baselineParameters(); }
+
+ private:
+  std::unique_ptr<Simulator> mInner;
+  std::shared_ptr<Shared> mShared;
+};
+
 struct DiagnoseCli {
   std::string experiment;
   std::string model;
@@ -48,6 +85,9 @@ void registerDiagnose(CLI::App& app) {
   cmd->add_flag("--no-plots", o->noPlots, "skip gnuplot (diagnosis.json and report.html are still written)");
   cmd->callback([o] {
     using namespace grainlab::diagnose;
+    // Under mpirun (several ranks): rank 0 diagnoses, the others run its simulations (distributed.h).
+    std::unique_ptr<distributed::Session> mpi;
+    if (distributed::launchedWithSeveralRanks()) mpi = std::make_unique<distributed::Session>();
     Recording rec = readRecording(o->experiment);
     UserModel model = o->model.empty() ? baselineModel() : readModelFile(o->model);
     DiagnoseOptions opt;
@@ -55,9 +95,30 @@ void registerDiagnose(CLI::App& app) {
     opt.threads = o->threads;
     opt.bicThreshold = o->bicThreshold;
     ForwardModels fm = makeForwardModels(o->forward, rec, model);
+    if (mpi && mpi->rank() != 0) {
+      std::map<std::string, const Simulator*> sims;
+      for (const Simulator* s : {fm.screening.get(), fm.refine.get()})
+        if (s) sims[s->name()] = s;
+      distributed::serve(*mpi, sims);
+      return;
+    }
+    std::unique_ptr<distributed::Master> master;
+    if (mpi) master = std::make_unique<distributed::Master>(*mpi);
+    auto shared = std::make_shared<ProgressSimulator::Shared>();
+    shared->budgetSeconds = 60.0 * o->budgetMinutes;
+    shared->bar = std::make_unique<Progress>("grainlab diagnose: budget used", static_cast<std::uint64_t>(10.0 * shared->budgetSeconds),
+                                             "s");
+    shared->bar->showRate(false);
+    if (globals().quiet) shared->bar->setEnabled(false);
+    if (shared->bar->enabled()) {  // wrap only when shown: results do not depend on it either way
+      fm.screening = std::make_unique<ProgressSimulator>(std::move(fm.screening), shared);
+      if (fm.refine) fm.refine = std::make_unique<ProgressSimulator>(std::move(fm.refine), shared);
+    }
     Diagnosis d = grainlab::diagnose::diagnose(rec, *fm.screening, model, opt, fm.refine.get());
     ReportOptions ro;
     ro.plots = !o->noPlots;
+    shared->bar->finish();
+    master.reset();  // the workers stop; only rank 0 writes
     int plots = writeDiagnosisOutputs(d, o->out, ro);
     if (!globals().quiet) {
       fmt::print("{}\n", d.summary);

@@ -1,5 +1,7 @@
 // Imaging commands: `grainlab synth`, `segment`, `grains`, `contacts`, `track`, `label-export`.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fmt/format.h>
 #include <map>
 #include <memory>
@@ -8,6 +10,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "outputs.h"
 #include "grainlab/core/csv.h"
 #include "grainlab/core/error.h"
 #include "grainlab/core/units.h"
@@ -147,6 +150,8 @@ void registerSegment(CLI::App& app) {
     else throw Error(Error::Info{ErrorKind::Usage, {}, "--threshold-method", a->thresholdMethod, "unknown method", "otsu or intermeans"});
     a->o.thresholdValue = a->thr;
     a->o.grainsBright = !a->dark;
+    if (!std::isfinite(a->o.sigma) || a->o.sigma < 0)
+      throwValue({}, "--sigma", fmt::format("{}", a->o.sigma), "filter sigma must be finite and non-negative", ">= 0 voxels (0 = no smoothing)");
     Volume<float> v = io::readVolumeF(a->in, readOpts(a->voxelSize));
     imaging::requireFiniteVolume(v, a->in);
     if (!a->crop.empty()) {
@@ -162,8 +167,17 @@ void registerSegment(CLI::App& app) {
       v = imaging::applyMask(v, m, outside);
     }
     auto r = imaging::segmentGrains(v, a->o);
+    // an empty result is an answer nobody asked for: say why instead of writing an all-zero label volume
+    if (r.report.regions == 0)
+      throwValue(a->in, "grains", "0",
+                 fmt::format("no grain found (threshold {:.6g}, {} foreground voxels): the volume has no grain/pore contrast",
+                             r.threshold, r.foregroundVoxels),
+                 "a grey volume with grains brighter than the pores (or --dark-grains), or a --threshold between them");
     io::writeVolume(a->out, r.labels);
-    if (!a->vti.empty()) io::writeImageVti(a->vti, r.labels, "label");
+    if (!a->vti.empty()) {
+      io::writeImageVti(a->vti, r.labels, "label");
+      writeImageView(a->vti, "label", "segmented labels of " + std::filesystem::path(a->in).filename().string());  // <stem>_view.py beside it (outputs.h)
+    }
     info(fmt::format("segment: threshold {:.6g}, {} foreground voxels, {} markers -> {} grains ({} small merged, {} interface merges); "
                      "{} split candidates, {} merge candidates -> {}",
                      r.threshold, r.foregroundVoxels, r.report.markers, r.report.regions, r.report.mergedSmall,
@@ -179,6 +193,13 @@ void registerSegment(CLI::App& app) {
 struct GreyArg {
   std::string grey, voxelSize;
 };
+
+/// A label volume without any grain gives empty tables that look like an answer: refuse it.
+void requireSomeLabel(const LabelVolume& L, const std::string& file) {
+  for (std::size_t n = 0; n < L.size(); ++n)
+    if (L[n] != 0) return;
+  throwValue(file, "labels", "all zero", "the label volume holds no grain", "a label volume with labels > 0 (from `grainlab segment`)");
+}
 
 std::unique_ptr<Volume<float>> readGrey(const GreyArg& g, const LabelVolume& L) {
   if (g.grey.empty()) return nullptr;
@@ -207,12 +228,16 @@ void registerGrains(CLI::App& app) {
   c->add_option("--vtu", a->vtu, "grain centres as spheres of the equivalent radius (.vtu)");
   c->callback([a] {
     LabelVolume L = io::readLabels(a->in, readOpts(a->g.voxelSize));
+    requireSomeLabel(L, a->in);
     auto grey = readGrey(a->g, L);
     auto grains = imaging::measureGrains(L, {}, grey.get());
     auto contacts = imaging::findContacts(L, a->co, grey.get());
     double zmean = imaging::setCoordination(grains, contacts);
     imaging::writeGrainCsv(a->csv, grains, L);
-    if (!a->vtp.empty()) io::writeLabelSurfacesVtp(a->vtp, L);
+    if (!a->vtp.empty()) {
+      io::writeLabelSurfacesVtp(a->vtp, L);
+      writeSurfaceView(a->vtp, "grain surfaces of " + std::filesystem::path(a->in).filename().string() + " by grain_id");
+    }
     if (!a->vtu.empty()) {
       std::vector<Vec3> p;
       std::vector<double> r, ins;
@@ -226,6 +251,7 @@ void registerGrains(CLI::App& app) {
       }
       io::writeParticlesVtu(a->vtu, p, r, {io::DataArray::ints("grain_id", ids), io::DataArray::ints("coordination_number", z),
                                            io::DataArray::scalars("inscribed_radius", ins, "m")});
+      writeSpheresView(a->vtu, "coordination_number", "grains of " + std::filesystem::path(a->in).filename().string() + " as equivalent spheres, by coordination");
     }
     info(fmt::format("grains: {} grains, {} contacts, mean coordination {:.3f} (interior grains) -> {}", grains.size(),
                      contacts.size(), zmean, a->csv));
@@ -249,6 +275,7 @@ void registerContacts(CLI::App& app) {
   c->add_option("--vtp", a->vtp, "contact network as lines between grain centroids (.vtp)");
   c->callback([a] {
     LabelVolume L = io::readLabels(a->in, readOpts(a->g.voxelSize));
+    requireSomeLabel(L, a->in);
     auto grey = readGrey(a->g, L);
     auto contacts = imaging::findContacts(L, a->co, grey.get());
     writeCsv(a->csv, imaging::contactTable(contacts));
@@ -287,6 +314,12 @@ void registerTrack(CLI::App& app) {
   c->add_option("--search-radius", a->o.searchRadius, "max deviation from the global displacement, voxels (default 12)");
   c->add_option("--volume-tolerance", a->o.volumeTolerance, "max relative volume change of a match (default 0.25)");
   c->add_flag("--no-refine", a->noRefine, "skip the sub-volume registration (axes + centroids only)");
+  c->add_option("--joint-passes", a->o.jointIterations,
+                "neighbour-compensated registration passes after the first (grey volumes only; default 1, 0 = off)")
+      ->check(CLI::Range(0, 10));
+  c->add_option("--partition-sigma", a->o.partitionSigma,
+                "blur (voxels) of the label indicators that splits grey between touching grains (default 1.3)")
+      ->check(CLI::Range(0.3, 5.0));
   c->callback([a] {
     a->o.refine = !a->noRefine;
     auto ro = readOpts(a->voxelSize);
@@ -306,7 +339,9 @@ void registerTrack(CLI::App& app) {
 }
 
 void registerLabelExport(CLI::App& app) {
-  auto* c = app.add_subcommand("label-export", "write a label volume in another format (.nrrd, .mhd, .tif, .vti, .vdb, .h5)");
+  auto* c = app.add_subcommand("label-export", "write a label volume in another format (.nrrd, .mhd, .tif, .vti, .vdb, .h5) "
+                                               "or its grain surfaces as a .vtp mesh (cell array grain_id); .vti/.vtp get a "
+                                               "ParaView view script <stem>_view.py beside them");
   struct A { std::string in, out, voxelSize; };
   auto a = std::make_shared<A>();
   c->add_option("LABELS", a->in, "label volume")->required();
@@ -314,7 +349,14 @@ void registerLabelExport(CLI::App& app) {
   c->add_option("--voxel-size", a->voxelSize, "voxel size (um or with unit), overriding the file's");
   c->callback([a] {
     LabelVolume L = io::readLabels(a->in, readOpts(a->voxelSize));
-    io::writeVolume(a->out, L);
+    const std::string ext = std::filesystem::path(a->out).extension().string();
+    if (ext == ".vtp") {  // grain surfaces (discrete flying edges), cell array grain_id
+      io::writeLabelSurfacesVtp(a->out, L);
+      writeSurfaceView(a->out, "grain surfaces of " + std::filesystem::path(a->in).filename().string() + " by grain_id");
+    } else {
+      io::writeVolume(a->out, L);
+      if (ext == ".vti") writeImageView(a->out, "label", "labels of " + std::filesystem::path(a->in).filename().string());
+    }
     info(fmt::format("label-export: {}x{}x{} labels -> {}", L.nx(), L.ny(), L.nz(), a->out));
   });
 }

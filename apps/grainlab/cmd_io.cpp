@@ -94,6 +94,10 @@ struct ConvertArgs {
 void runConvert(const ConvertArgs& a) {
   io::VolumeReadOptions ro = readOptions(a.read);
   io::VolumeInfo info = io::probeVolume(a.in, ro);
+  // refuse a volume beyond --max-memory before hashing it for the provenance (a 2 GiB file takes
+  // seconds to hash; the readers below would refuse it anyway)
+  checkVolumeSize(info.dims.x(), info.dims.y(), info.dims.z(), sizeof(float) /* labels: int32, grey: float */,
+                  ro.maxBytes, a.in);
   if (std::filesystem::is_regular_file(a.in)) Provenance::addInput(a.in);
   io::VolumeWriteOptions wo;
   wo.compress = a.compress;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.h"
+#include "outputs.h"
 #include "grainlab/core/error.h"
 #include "grainlab/io/volume_io.h"
 #include "grainlab/packing/agglomerate_io.h"
@@ -56,6 +57,7 @@ LabelVolume readInput(const PackArgs& a) {
   const bool integer = info.type != io::VoxelType::F32 && info.type != io::VoxelType::F64;
   if (integer) return io::readLabels(a.input, ro);
   Volume<float> g = io::readVolumeF(a.input, ro);
+  io::requireFiniteVolume(g, a.input);  // a NaN voxel is neither grain nor pore: refuse rather than guess
   LabelVolume l = g.like<std::int32_t>(0);
   for (std::size_t n = 0; n < g.size(); ++n) l[n] = g[n] > 0.5f ? 1 : 0;
   return l;
@@ -136,6 +138,8 @@ void runPack(const PackArgs& a) {
     throw Error({ErrorKind::Usage, {}, "--packing", a.packing, "unknown packing", "cubic, hcp or random"});
   }
   packing::writeAgglomerate(a.outDir, agg);
+  writePackView(a.outDir, fmt::format("{} agglomerate of grain {}: sub-spheres (translucent) and bonds",
+                                      packing::packingKindName(agg.kind), id));  // DIR/view.py (outputs.h)
   if (!globals().quiet) {
     const packing::Fidelity& f = agg.fidelity;
     std::printf("%s agglomerate of grain %d: %zu spheres, %zu bonds, mean coordination %.2f\n",

@@ -1,9 +1,12 @@
 // grainlab xrd fit|stress|simulate|misorientation|predict — far-field 3DXRD strain, stress, simulation.
 #include <cmath>
 #include <cstdio>
+#include <fmt/format.h>
+#include <set>
 #include <sstream>
 
 #include "commands.h"
+#include "outputs.h"
 #include "grainlab/core/csv.h"
 #include "grainlab/core/error.h"
 #include "grainlab/core/json.h"
@@ -211,14 +214,29 @@ void writeSpots(const std::string& path, const std::vector<Spot>& spots) {
     t.addRow({double(s.grain), s.hkl.x(), s.hkl.y(), s.hkl.z(), s.tth / kDeg, s.eta / kDeg, s.omega / kDeg, s.dety, s.detz});
   writeCsv(path, t);
 }
+/// The 'id' column as distinct integers (a duplicated or fractional id would silently merge grains).
+std::vector<int> grainIds(const Table& t, const std::string& file) {
+  std::vector<int> ids;
+  std::set<int> seen;
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    const double v = t.at(r, "id");
+    if (!(std::abs(v) < 2e9) || v != std::floor(v))
+      throwFormat(file, fmt::format("id (line {})", r + 2), fmt::format("{}", v), "grain id is not an integer", "an integer id");
+    if (!seen.insert(static_cast<int>(v)).second)
+      throwValue(file, fmt::format("id (line {})", r + 2), fmt::format("{}", v), "duplicate grain id", "unique ids");
+    ids.push_back(static_cast<int>(v));
+  }
+  return ids;
+}
 void runSimulate(const SimArgs& a) {
   const Table g = readCsv(a.grains);
   g.requireColumns({"id", "phi1", "Phi", "phi2"}, a.grains);
   const Lattice lat = Lattice::parse(a.lattice);
+  const std::vector<int> ids = grainIds(g, a.grains);
   std::vector<SimGrain> grains;
   for (std::size_t r = 0; r < g.rows(); ++r) {
     SimGrain s;
-    s.id = static_cast<int>(g.at(r, "id"));
+    s.id = ids[r];
     s.U = eulerToU({g.at(r, "phi1") * kDeg, g.at(r, "Phi") * kDeg, g.at(r, "phi2") * kDeg});
     if (g.has("x")) s.position = Vec3(g.at(r, "x"), g.at(r, "y"), g.at(r, "z")) * 1e-3;
     Vector6 e = Vector6::Zero();
@@ -263,10 +281,11 @@ void runPredict(const PredictArgs& a) {
   const Mat3 R = realToReciprocalFrame(lat);
   const SignConvention sign = parseSignConvention(a.sign);
   const auto rnd = randomOrientations(t.rows(), a.seed);
+  const std::vector<int> ids = grainIds(t, a.stress);
   std::vector<DemGrainStress> dem;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     DemGrainStress g;
-    g.id = static_cast<int>(t.at(r, "id"));
+    g.id = ids[r];
     Vector6 s;
     s << t.at(r, "sxx"), t.at(r, "syy"), t.at(r, "szz"), t.at(r, "sxy"), t.at(r, "sxz"), t.at(r, "syz");
     g.stress = fromVoigt(s);
@@ -292,6 +311,51 @@ void runPredict(const PredictArgs& a) {
     std::printf("lattice strains (%s) of %zu grains -> %s (stress input: Pa, compression positive)\n",
                 signConventionName(sign), dem.size(), a.out.c_str());
 }
+// ---------------------------------------------------------------- inspect (ImageD11 files)
+struct InspectArgs {
+  std::string file, type, detector;
+};
+void runInspect(const InspectArgs& a) {
+  std::string t = a.type;
+  if (t.empty()) {
+    const auto dot = a.file.find_last_of('.');
+    t = dot == std::string::npos ? std::string() : a.file.substr(dot + 1);
+  }
+  for (auto& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool quiet = globals().quiet;
+  if (t == "par") {
+    const ParFile par = readPar(a.file);
+    if (!quiet) std::printf("%s: ImageD11 parameter file, %zu keys\n", a.file.c_str(), par.values.size());
+    if (!a.detector.empty()) {
+      const auto n = parseList(a.detector, 2, "detector", "NY,NZ pixels");
+      if (!(n[0] >= 1 && n[1] >= 1 && n[0] <= 1e6 && n[1] <= 1e6 && n[0] == std::floor(n[0]) && n[1] == std::floor(n[1])))
+        throwValue({}, "detector", a.detector, "pixel counts must be positive integers", "NY,NZ in 1..1e6");
+      const Detector d = detectorFromImageD11Par(par, static_cast<int>(n[0]), static_cast<int>(n[1]));
+      if (!quiet) std::printf("detector: distance %.6g m, pixel %.6g x %.6g m\n", d.distance, d.ySize, d.zSize);
+    }
+  } else if (t == "flt") {
+    const Table f = readFlt(a.file);
+    if (!quiet) std::printf("%s: ImageD11 peak table, %zu peaks x %zu columns\n", a.file.c_str(), f.rows(), f.cols());
+  } else if (t == "gve") {
+    const GveFile g = readGve(a.file);
+    if (!quiet)
+      std::printf("%s: ImageD11 g-vectors, %zu peaks, cell %.6g %.6g %.6g %.6g %.6g %.6g %s, wavelength %.6g A\n", a.file.c_str(),
+                  g.peaks.rows(), g.cell.a, g.cell.b, g.cell.c, g.cell.alpha, g.cell.beta, g.cell.gamma,
+                  g.latticeType.c_str(), g.wavelength);
+  } else if (t == "ubi" || t == "map") {
+    const std::vector<Mat3> u = readUbi(a.file);
+    for (std::size_t k = 0; k < u.size(); ++k) {
+      const double det = u[k].determinant();
+      if (!std::isfinite(det) || std::abs(det) < 1e-9)
+        throwValue(a.file, fmt::format("UBI {}", k), fmt::format("det {}", det), "singular or non-finite UBI matrix",
+                   "three independent real-space lattice vectors");
+    }
+    if (!quiet) std::printf("%s: %zu UBI matrices\n", a.file.c_str(), u.size());
+  } else {
+    throwValue(a.file, "type", t.empty() ? "(none)" : t, "unknown ImageD11 file type", "par, flt, gve, ubi or map (or --type)");
+  }
+}
+
 }  // namespace
 
 void registerXrd(CLI::App& app) {
@@ -373,6 +437,16 @@ void registerXrd(CLI::App& app) {
   pr->add_option("--constants", pa->constants, "heyliger (default) or mcskimin");
   pr->add_option("--seed", pa->seed, "seed of the random orientations (when no Euler columns)");
   pr->callback([pa] { runPredict(*pa); });
+
+  auto ia = std::make_shared<InspectArgs>();
+  auto* in = xrd->add_subcommand("inspect", "read and validate an ImageD11 file (.par, .flt, .gve, .ubi, .map) and print "
+                                            "what it holds; malformed content is one error naming file, line and field");
+  in->add_option("FILE", ia->file, "ImageD11 file")->required();
+  in->add_option("--type", ia->type, "par | flt | gve | ubi | map (default: from the extension)");
+  in->add_option("--detector", ia->detector, ".par: also build the detector for NY,NZ pixels (checks tilts/orientation)");
+  in->callback([ia] { runInspect(*ia); });
+
+  registerXrdLoadSeries(*xrd);  // outputs.h: load vs lattice strain fits (seed Table 3.1)
 }
 
 }  // namespace grainlab::cli

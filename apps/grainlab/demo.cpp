@@ -3,6 +3,7 @@
 //   HCP agglomerate per grain -> bonded DEM oedometer (cylindrical mould, top platen driven) ->
 //   VTK (ParaView), HDF5, CSV, gnuplot PNG/SVG, summary.json, report.html.
 #include "demo.h"
+#include "outputs.h"
 
 #include <algorithm>
 #include <chrono>
@@ -124,6 +125,10 @@ void runDemo(const DemoOptions& o) {
   note("labels.h5", "label volume (int32)");
   note("labels.vti", "label volume for ParaView (colour by 'label')");
   note("grain_surfaces.vtp", "grain surface meshes (cell array grain_id)");
+  writeImageView((out / "labels.vti").string(), "label", "demo: segmented labels (three slices)");
+  writeSurfaceView((out / "grain_surfaces.vtp").string(), "demo: grain surfaces coloured by grain_id");
+  note("labels_vti_view.py", "ParaView view of labels.vti (pvbatch labels_vti_view.py --screenshot x.png)");
+  note("grain_surfaces_vtp_view.py", "ParaView view of grain_surfaces.vtp");
 
   // ---- 3. grain table and contacts ---------------------------------------------------------------
   std::vector<imaging::GrainRecord> grains;
@@ -174,6 +179,8 @@ void runDemo(const DemoOptions& o) {
   }
   io::writeParticlesVtu((out / "agglomerates.vtu").string(), sc, sr, {io::DataArray::ints("agglomerate_id", sagg)});
   note("agglomerates.vtu", "sub-spheres of all agglomerates (Glyph: Sphere, scale by radius)");
+  writeSpheresView((out / "agglomerates.vtu").string(), "agglomerate_id", "demo: HCP agglomerates coloured by agglomerate_id");
+  note("agglomerates_vtu_view.py", "ParaView view of agglomerates.vtu");
 
   // ---- 5. bonded DEM oedometer ---------------------------------------------------------------------
   // The specimen: grain ids and positions from the grain table; mould radius from the synthetic
@@ -255,6 +262,7 @@ void runDemo(const DemoOptions& o) {
     progress.finish();
   }
   dem::writeSimulationResult(ro.outDir, res, ex);
+  writeSimulationView(ro.outDir, "demo oedometer: spheres coloured by fracture, force chains, broken bonds by mode");
   dem::writeExperiment((out / "specimen_bundle").string(), ex);
   note("dem/load.csv", "DEM curves: axial_strain, axial_displacement, top_force, bottom_force, axial_stress, ...");
   note("dem/history.h5", "DEM history (HDF5)");
@@ -355,7 +363,7 @@ void runDemo(const DemoOptions& o) {
       "paraview dem/contacts.pvd    # Tube, radius by force\n"
       "paraview grain_surfaces.vtp labels.vti grey.vti";
   writeJsonAtomic((out / "summary.json").string(), summary);
-  std::string report = buildRunReport(o.outDir);
+  std::string report = buildAnyRunReport(o.outDir);
   fmt::print("grainlab demo: {} grains segmented ({} recovered), {} agglomerates / {} spheres / {} bonds, peak stress "
              "{:.3g} MPa at {:.1f} % strain, {} bond breaks; report: {}\n",
              grains.size(), recovered, aggs.size(), nSpheres, nBonds, peak / 1e6, 100.0 * o.finalStrain,

@@ -5,9 +5,12 @@
 #include <exception>
 #include <fmt/format.h>
 #include <new>
+#include <cstdlib>
+#include <unistd.h>
 
 #include "commands.h"
 #include "grainlab/core/error.h"
+#include "grainlab/core/progress.h"
 #include "grainlab/core/provenance.h"
 
 namespace grainlab::cli {
@@ -17,16 +20,34 @@ GlobalOptions& globals() {
 }
 }  // namespace grainlab::cli
 
+namespace {
+/// OpenMP threads that busy-wait at barriers (libgomp's default) steal the core the working thread
+/// needs as soon as anything else runs on the machine: on the 2-core box, 2 DEM threads fell from
+/// 1.2e7 to 4e5 sphere-steps/s with one other job running (bench/RESULTS.md). libgomp reads
+/// OMP_WAIT_POLICY once, when it is loaded, so grainlab re-executes itself with PASSIVE (threads
+/// sleep at barriers) unless the user chose a policy. If the re-exec fails, it runs on as it is.
+void preferPassiveOpenMpWait(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
+  if (::setenv("OMP_WAIT_POLICY", "PASSIVE", 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace grainlab;
+  preferPassiveOpenMpWait(argv);
   Provenance::setCommandLine(argc, argv);
   CLI::App app{"grainlab: particle-level mechanics of granular materials (CT imaging, agglomerates, bonded DEM, 3DXRD)",
                "grainlab"};
   app.set_version_flag("--version", std::string("grainlab ") + version());
   app.require_subcommand(1);
   auto& g = cli::globals();
-  app.add_flag("-q,--quiet", g.quiet, "no progress display");
-  app.add_flag("-v,--verbose", g.verbose, "more detail on stderr");
+  // the process-wide verbosity (progress.h) follows the flags, before any subcommand callback runs
+  // (each() runs when the flag is given, before the variable is assigned)
+  app.add_flag("-q,--quiet", g.quiet, "no progress display")->each([](const std::string&) { setVerbosity(Verbosity::Quiet); });
+  app.add_flag("-v,--verbose", g.verbose, "more detail on stderr")->each([](const std::string&) {
+    if (verbosity() != Verbosity::Quiet) setVerbosity(Verbosity::Verbose);
+  });
   app.add_option("--max-memory", g.maxMemoryGiB, "refuse inputs needing more memory than this (GiB)")
       ->check(CLI::PositiveNumber);
 

@@ -1,14 +1,21 @@
 #!/bin/sh
 # Seed reproductions of dem-scenarios (issue 5): Weibull sigma0 of single-particle crushing (Table 6.1)
 # and an SMT_1-like oedometer with agglomerates (Tables 7.1-7.3). Usage: bench/dem-seed/run.sh BUILD_DIR [N_CRUSH]
+# (env: DS = density scaling of the crushing study, default 1000; THREADS; HCP=1 adds the hcp baseline)
 set -e
 B=${1:-build}; N=${2:-40}
 G="$B/apps/grainlab"
 D=$(dirname "$0")
 W=${TMPDIR:-/tmp}/grainlab-dem-seed; rm -rf "$W"; mkdir -p "$W"
-echo "== Weibull: $N random hcp agglomerates d = 0.6-0.8 mm, sub-sphere radius ${SUBR:-0.08e-3} m, Table 6.1"
-/usr/bin/time -f "%e s wall, %U s user" "$G" -q weibull --crush "$N" --model "$D/table6_1.toml" --sub-radius ${SUBR:-0.08e-3} \
-  --out "$W/weibull"
+echo "== Weibull: $N random BPM agglomerates d = 0.6-0.8 mm, Rmin 0.035/0.045 mm, Rmax/Rmin 1.2, Table 6.1"
+DS=${DS:-1000}
+sed "s/^density_scaling = .*/density_scaling = $DS/" "$D/table6_1_random.toml" > "$W/table6_1_random.toml"
+/usr/bin/time -f "%e s wall, %U s user" "$G" -q weibull --crush "$N" --model "$W/table6_1_random.toml" --packing random \
+  --rmin 0.035e-3,0.045e-3 ${THREADS:+--threads $THREADS} --out "$W/weibull_random"
+if [ -n "$HCP" ]; then
+  echo "== Weibull (session-1 baseline): $N hcp agglomerates, sub-sphere radius ${SUBR:-0.08e-3} m"
+  "$G" -q weibull --crush "$N" --model "$D/table6_1.toml" --sub-radius ${SUBR:-0.08e-3} --out "$W/weibull"
+fi
 echo "== SMT_1-like oedometer: compaction of a loose cloud, then agglomerates (Table 7.3)"
 python3 "$D/make_smt1_like.py" "$W/loose" 239 1
 "$G" -q simulate --from-experiment "$W/loose" --model "$D/compact.toml" --out "$W/compacted" --no-vtk --no-hdf5

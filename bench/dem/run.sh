@@ -9,6 +9,8 @@ set -euo pipefail
 BUILD=${1:?usage: run.sh BUILD_DIR [REPEATS] [STEPS]}
 REPEATS=${2:-3}
 STEPS=${3:-20000}
+YADE_STEPS=${YADE_STEPS:-$STEPS}   # YADE is several times slower: its rate is over its own timed steps
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 GL="$BUILD/apps/grainlab"
 SHARED="$(cd "$(dirname "$0")/../../.." && pwd)/shared/bench"
 [ -x "$GL" ] || { echo "missing $GL" >&2; exit 2; }
@@ -39,10 +41,10 @@ run_liggghts() {  # data L ranks -> rate (N*STEPS / timed wall from LIGGGHTS "Lo
 run_yade() {  # csv L threads -> rate
   local csv=$1 L=$2 T=$3
   command -v yade >/dev/null || { echo nan; return; }
-  yade -n -j"$T" -x "$SHARED/bench_yade.py" "$csv" "$L" "$STEPS" 2>&1 | grep YADE_BENCH | field sphere_steps_per_s
+  yade -n -j"$T" -x "$SHARED/bench_yade.py" "$csv" "$L" "$YADE_STEPS" 2>&1 | grep YADE_BENCH | field sphere_steps_per_s
 }
 
-echo "## DEM shared benchmark ($(date -u +%F\ %H:%M) UTC, $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg), $STEPS steps, median of $REPEATS)"
+echo "## DEM shared benchmark ($(date -u +%F\ %H:%M) UTC, $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg), $STEPS steps (YADE $YADE_STEPS), median of $REPEATS)"
 echo
 echo "| N | workers | grainlab sphere-steps/s | LIGGGHTS | YADE | grainlab/LIGGGHTS | grainlab/YADE | grainlab bytes/sphere |"
 echo "|---|---|---|---|---|---|---|---|"

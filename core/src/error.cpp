@@ -15,6 +15,7 @@ const char* errorKindName(ErrorKind kind) {
     case ErrorKind::Unstable: return "unstable";
     case ErrorKind::Resource: return "resource";
     case ErrorKind::Internal: return "internal";
+    case ErrorKind::Interrupted: return "interrupted";
   }
   return "unknown";
 }

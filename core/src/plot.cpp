@@ -19,6 +19,8 @@ Plot::Plot(std::string title, std::string xlabel, std::string ylabel)
 Plot& Plot::add(PlotSeries s) {
   if (s.x.size() != s.y.size())
     throw Error(ErrorKind::Internal, fmt::format("plot series '{}' has {} x and {} y values", s.title, s.x.size(), s.y.size()));
+  if (!s.z.empty() && s.z.size() != s.x.size())
+    throw Error(ErrorKind::Internal, fmt::format("plot series '{}' has {} x and {} z values", s.title, s.x.size(), s.z.size()));
   mSeries.push_back(std::move(s));
   return *this;
 }
@@ -46,15 +48,27 @@ std::string Plot::script(const std::string& dataFile, const std::string& termina
   if (mLogX) s += "set logscale x\n";
   if (mLogY) s += "set logscale y\n";
   s += "set style fill solid 0.5 border -1\n";
+  bool anyZ = false;
+  for (const auto& ser : mSeries) anyZ = anyZ || !ser.z.empty();
+  if (anyZ) {
+    if (!mCbLabel.empty()) s += fmt::format("set cblabel {} noenhanced\n", quote(mCbLabel));
+    if (mSymmetric > 0)
+      s += fmt::format("set cbrange [{:.9g}:{:.9g}]\nset palette defined (-1 '#2166ac', 0 '#f7f7f7', 1 '#b2182b')\n", -mSymmetric,
+                       mSymmetric);
+  }
   bool any = false;
   std::string plot = "plot ";
   for (std::size_t i = 0; i < mSeries.size(); ++i) {
     const auto& ser = mSeries[i];
     if (ser.x.empty()) continue;
     if (any) plot += ", \\\n     ";
-    plot += fmt::format("{} index {} using 1:2 with {} lw {} ", quote(dataFile), i, ser.style, ser.width);
-    if (ser.style == "points" || ser.style == "linespoints") plot += "pt 7 ps 0.8 ";
-    if (!ser.color.empty()) plot += fmt::format("lc rgb {} ", quote(ser.color));
+    if (!ser.z.empty()) {
+      plot += fmt::format("{} index {} using 1:2:3 with points pt 7 ps 1.2 palette ", quote(dataFile), i);
+    } else {
+      plot += fmt::format("{} index {} using 1:2 with {} lw {} ", quote(dataFile), i, ser.style, ser.width);
+      if (ser.style == "points" || ser.style == "linespoints") plot += "pt 7 ps 0.8 ";
+      if (!ser.color.empty()) plot += fmt::format("lc rgb {} ", quote(ser.color));
+    }
     plot += fmt::format("axes x1y{} title {}", ser.axis == 2 ? 2 : 1, quote(ser.title));
     any = true;
   }
@@ -71,9 +85,14 @@ std::string Plot::render(const std::string& stem) const {
     data += fmt::format("# {}\n", mSeries[i].title);
     for (std::size_t k = 0; k < mSeries[i].x.size(); ++k) {
       double x = mSeries[i].x[k], y = mSeries[i].y[k];
+      if (!mSeries[i].z.empty()) {
+        double z = mSeries[i].z[k];
+        if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) data += fmt::format("{:.9g} {:.9g} {:.9g}\n", x, y, z);
+        continue;
+      }
       if (std::isfinite(x) && std::isfinite(y)) data += fmt::format("{:.9g} {:.9g}\n", x, y);
     }
-    if (mSeries[i].x.empty()) data += "nan nan\n";
+    if (mSeries[i].x.empty()) data += mSeries[i].z.empty() ? "nan nan\n" : "nan nan nan\n";
     data += "\n\n";
   }
   std::string dat = stem + ".dat";

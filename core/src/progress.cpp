@@ -33,7 +33,15 @@ std::string Progress::line(std::uint64_t done, double elapsed) const {
     auto left = static_cast<long>((static_cast<double>(mTotal - done)) / rate + 0.5);
     eta = fmt::format("{}:{:02d}", left / 60, static_cast<int>(left % 60));
   }
-  return fmt::format("{}  {:5.1f}%  {:.3g} {}/s  ETA {}", mWhat, 100.0 * frac, rate, mUnit, eta);
+  std::string out = mShowRate ? fmt::format("{}  {:5.1f}%  {:.3g} {}/s  ETA {}", mWhat, 100.0 * frac, rate, mUnit, eta)
+                              : fmt::format("{}  {:5.1f}%  ETA {}", mWhat, 100.0 * frac, eta);
+  if (!mNote.empty()) out += "  " + mNote;
+  return out;
+}
+
+void Progress::update(std::uint64_t done, const std::string& note) {
+  mNote = note;
+  update(done);
 }
 
 void Progress::update(std::uint64_t done) {

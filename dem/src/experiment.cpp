@@ -10,6 +10,7 @@
 #include "grainlab/core/atomic_file.h"
 #include "grainlab/core/error.h"
 #include "grainlab/core/json.h"
+#include "grainlab/dem/stability.h"
 
 namespace fs = std::filesystem;
 
@@ -217,6 +218,25 @@ void validateExperiment(const Experiment& e, const std::string& src) {
                  fmt::format(">= {}", e.scans[k - 1].axialStrain));
     if (!s.ids.empty() || k == 0) validateScan(s, src + ":" + s.file);
   }
+  validateInitialPacking(e, src);
+}
+
+void validateInitialPacking(const Experiment& e, const std::string& src) {
+  // the initial scan must be a physical packing inside the specimen (dem/stability.h): equivalent
+  // spheres of touching CT grains overlap a little, a grain overlapping another by more than half its
+  // radius or sticking half a radius out of the mould is a unit/origin/column mistake
+  const Scan& s0 = e.initialScan();
+  const std::string f = src + ":" + s0.file;
+  constexpr double kMaxRatio = 0.5;
+  checkGrainOverlaps(s0.positions, s0.radii, s0.ids, kMaxRatio, f);
+  const SpecimenGeometry& g = e.specimen;
+  if (g.shape == SpecimenShape::Cylinder)
+    checkGrainsInsideCylinder(s0.positions, s0.radii, s0.ids, g.radius, g.bottomZ, g.bottomZ + g.height, kMaxRatio, f);
+  else
+    checkGrainsInsideBox(s0.positions, s0.radii, s0.ids, g.boxMin, g.boxMax, kMaxRatio, f);
+  if (e.test == TestKind::SingleParticle && s0.size() != 1)
+    throwValue(f, "grains", std::to_string(s0.size()), "a single_particle test crushes one grain between two platens",
+               "exactly one grain in the initial scan");
 }
 
 Experiment readExperiment(const std::string& folder, const ExperimentReadOptions& options) {

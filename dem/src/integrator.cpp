@@ -6,8 +6,11 @@ namespace grainlab::dem {
 
 namespace {
 inline double dampF(double f, double v, double a) {
-  // F − α |F| sign(v)
-  return v > 0 ? f - a * std::abs(f) : (v < 0 ? f + a * std::abs(f) : f);
+  // F − α |F| sign(v), without branches: the sign of a velocity component flips at random in a
+  // dense packing, and the mispredicted branches cost more than the rest of the half kick.
+  // Bit-identical to the branching form (x·1, x·(−1) and x − 0 are exact).
+  const double sg = static_cast<double>((v > 0) - (v < 0));
+  return f - a * std::abs(f) * sg;
 }
 
 /// Half kick v += dt/2 F/m' (with local damping); returns the damping work.

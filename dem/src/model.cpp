@@ -54,6 +54,21 @@ const std::vector<ModelKeySpec>& modelKeySpecs() {
       {"specimen.sub_radius", "m", 0.0, 0.0, kBig, "agglomerate sub-sphere radius (0: grain radius / 4)"},
       {"specimen.target_void_ratio", "", 0.0, 0.0, 100.0, "scale radii to this void ratio (0: keep scan radii)"},
       {"specimen.seed", "", 1.0, 0.0, 4.0e9, "random seed of the specimen builder"},
+      {"specimen.rmax_over_rmin", "", 1.2, 1.0, 10.0, "random template: Rmax / Rmin (sub_radius = Rmin)"},
+      // [membrane]: flexible membrane of a triaxial test with lateral_boundary = flexible_membrane (seed ch. 9)
+      {"membrane.sphere_radius", "m", 0.0, 0.0, kBig, "membrane sphere radius r_m (0: a quarter of the mean grain radius)"},
+      {"membrane.sphere_density", "kg/m^3", 800.0, 1e-9, kBig, "membrane sphere density (seed Table 9.2: 800)"},
+      {"membrane.spheres_per_row", "", 0.0, 0.0, 1e6, "spheres per row (0: touching, round(2 pi R_c / 2 r_m))"},
+      {"membrane.row_spacing", "m", 0.0, 0.0, kBig, "vertical row spacing h (0: 2 r_m, seed)"},
+      {"membrane.platen_gap_ratio", "", 0.1, 0.0, 10.0, "gap between an edge-row sphere and its platen / r_m"},
+      {"membrane.bond_kn", "N/m", 5.0e3, 0.0, kBig, "membrane contact-bond normal stiffness (seed: 0.5e4)"},
+      {"membrane.bond_ks", "N/m", 5.0e3, 0.0, kBig, "membrane contact-bond shear stiffness (seed: 0.5e4)"},
+      {"membrane.bond_strength", "N", 1.0e30, 1e-30, kBig, "membrane contact-bond normal and shear strength"},
+      {"membrane.grain_kn", "N/m", 5.0e3, 1e-12, kBig, "membrane-grain contact normal stiffness"},
+      {"membrane.grain_ks", "N/m", 5.0e3, 0.0, kBig, "membrane-grain contact shear stiffness"},
+      {"membrane.grain_friction", "", 0.0, 0.0, 100.0, "membrane-grain Coulomb friction"},
+      {"membrane.direction", "", 0.0, 0.0, 1.0, "pressure direction: 0 horizontal radial (seed), 1 quadrilateral normal"},
+      {"membrane.inner_surface", "", 1.0, 0.0, 1.0, "1: pressure area on the grain-contact surface; 0: at the sphere centres (seed)"},
   };
   return specs;
 }
@@ -232,7 +247,8 @@ Model parseModel(const std::string& text, const std::string& src) {
     std::string name(k.str());
     if (name == "format") continue;
     const toml::table* t = v.as_table();
-    if (name == "contact" || name == "damping" || name == "time" || name == "bond" || name == "specimen") {
+    if (name == "contact" || name == "damping" || name == "time" || name == "bond" || name == "specimen" ||
+        name == "membrane") {
       if (!t) throwFormat(src, name, where(v), "not a table", "[" + name + "]");
       readSection(m, name, *t, src);
     } else if (name == "effects") {
@@ -261,7 +277,7 @@ Model parseModel(const std::string& text, const std::string& src) {
       }
     } else {
       throwFormat(src, name, where(v), "unknown section or key",
-                  "format, [contact], [damping], [time], [effects.*], [bond], [specimen]");
+                  "format, [contact], [damping], [time], [effects.*], [bond], [specimen], [membrane]");
     }
   }
   if (m.given("contact.normal_stiffness") && m.given("contact.contact_modulus"))
@@ -306,6 +322,8 @@ std::string formatModel(const Model& m) {
   emit("bond.", false);
   o << "\n[specimen]\ngrains = \"" << m.grains() << "\"\ntemplate = \"" << m.agglomerateTemplate() << "\"\n";
   emit("specimen.", false);
+  o << "\n[membrane]\n";
+  emit("membrane.", false);
   return o.str();
 }
 

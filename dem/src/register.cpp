@@ -3,6 +3,7 @@
 #include "grainlab/dem/registry.h"
 
 #include "grainlab/core/error.h"
+#include "grainlab/dem/membrane.h"
 
 namespace grainlab::dem {
 
@@ -38,6 +39,7 @@ std::vector<PluginEntry> builtinPlugins() {
       effectRow<ViscousDampingEffect>("viscous_damping", "contact dashpots, critical ratio beta (loading-rate dependence)"),
       effectRow<GravityEffect>("gravity", "gravity body force along -z"),
       effectRow<StrengthSizeEffect>("strength_size_effect", "Weibull size effect on agglomerate bond strength"),
+      effectRow<MembranePressureEffect>("membrane_pressure", "confining pressure on a flexible membrane of bonded spheres (seed ch. 9)"),
   };
 }
 

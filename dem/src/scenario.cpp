@@ -5,13 +5,24 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <map>
 #include <set>
 
 #include "grainlab/core/atomic_file.h"
 #include "grainlab/core/error.h"
 #include "grainlab/core/json.h"
+#include "grainlab/dem/checkpoint.h"
+#include "grainlab/dem/membrane.h"
 #include "grainlab/dem/registry.h"
 #include "grainlab/dem/simulation.h"
+#include "grainlab/dem/stability.h"
 #include "grainlab/dem/timestep.h"
 #include "grainlab/io/hdf5.h"
 #include "grainlab/io/vtk.h"
@@ -75,9 +86,11 @@ void addModelEffects(Simulation& sim, const Model& m) {
 SpecimenOptions makeSpecimenOptions(const Model& m, double density) {
   SpecimenOptions s;
   s.agglomerates = m.grains() == "agglomerates";
-  if (s.agglomerates && m.agglomerateTemplate() != "hcp")
+  if (s.agglomerates && m.agglomerateTemplate() != "hcp" && m.agglomerateTemplate() != "random")
     throwValue("model", "specimen.template", m.agglomerateTemplate(),
-               "only the hcp template is available for agglomerates built from a grain table", "hcp");
+               "agglomerates built from a grain table use the hcp or the random template", "hcp or random");
+  s.agglomerateTemplate = m.agglomerateTemplate();
+  s.rmaxOverRmin = m.get("specimen.rmax_over_rmin");
   s.subRadius = m.get("specimen.sub_radius");
   s.targetVoidRatio = m.get("specimen.target_void_ratio");
   s.density = density;
@@ -107,10 +120,13 @@ struct Rig {
   double H0 = 0, V0 = 0, A0 = 0;
   double bottomZ0 = 0, topZ0 = 0;
   double R0 = 0;
+  MembranePressureEffect* membrane = nullptr;  // flexible_membrane: lateral stress, volume from it
 };
 
 double height(const Scene& s, const Rig& r) { return s.walls[r.top].point.z() - s.walls[r.bottom].point.z(); }
 double area(const Scene& s, const Rig& r) {
+  if (r.membrane && r.membrane->ready())  // mean cross-section V/H of the membrane-enclosed volume
+    return membraneVolume(s, *r.membrane, s.walls[r.bottom].point.z(), s.walls[r.top].point.z()) / height(s, r);
   if (r.sides.empty()) return r.A0;
   if (r.cylinder) return M_PI * s.walls[r.sides[0]].radius * s.walls[r.sides[0]].radius;
   double wx = s.walls[r.sides[1]].point.x() - s.walls[r.sides[0]].point.x();
@@ -124,6 +140,7 @@ double sideArea(const Scene& s, const Rig& r, std::size_t k) {
   return H * (s.walls[r.sides[1]].point.x() - s.walls[r.sides[0]].point.x());
 }
 double lateralStress(const Simulation& sim, const Rig& r) {
+  if (r.membrane) return r.membrane->lateralStress();
   if (r.sides.empty()) return 0;
   double sum = 0;
   for (std::size_t k = 0; k < r.sides.size(); ++k)
@@ -165,6 +182,35 @@ Rig buildRig(Scene& scene, const Experiment& e, const Model& m, bool lateral) {
   return r;
 }
 
+/// The flexible membrane of a triaxial test (model [membrane] keys; membrane.h): spheres of radius r_m
+/// around the specimen's cylinder between its platens, ids after the specimen's particles.
+MembraneMesh addFlexibleMembrane(Scene& scene, const Experiment& e, const Model& m, const Specimen& spec) {
+  double rmean = 0;
+  for (double r : spec.grainRadius) rmean += r;
+  rmean /= static_cast<double>(std::max<std::size_t>(1, spec.grainCount()));
+  const double rm = m.get("membrane.sphere_radius") > 0 ? m.get("membrane.sphere_radius") : 0.25 * rmean;
+  for (std::size_t k = 0; k < scene.particles.size(); ++k)
+    if (scene.particles.radius[k] == rm)
+      throwValue("model", "membrane.sphere_radius", fmt::format("{:.9g}", rm),
+                 "a grain sphere has exactly the membrane sphere radius (membrane spheres are recognised by it)",
+                 "a slightly different radius");
+  MembraneOptions mo;
+  mo.axisPoint = Vec3::Zero();
+  mo.specimenRadius = e.specimen.radius;
+  mo.zBottom = e.specimen.bottomZ;
+  mo.zTop = e.specimen.bottomZ + e.specimen.initialHeight();
+  mo.sphereRadius = rm;
+  mo.density = m.get("membrane.sphere_density");
+  mo.perRow = static_cast<int>(std::lround(m.get("membrane.spheres_per_row")));
+  mo.rowSpacing = m.get("membrane.row_spacing");
+  mo.platenGap = m.get("membrane.platen_gap_ratio") * rm;
+  mo.bondKn = m.get("membrane.bond_kn");
+  mo.bondKs = m.get("membrane.bond_ks");
+  mo.bondStrength = m.get("membrane.bond_strength");
+  mo.firstId = static_cast<std::int64_t>(scene.particles.size());
+  return addMembrane(scene, mo);
+}
+
 // ---------------------------------------------------------------------------------------------
 // VTK / HDF5 output
 
@@ -187,6 +233,7 @@ class FrameWriter {
     const Scene& sc = sim.scene();
     const Particles& p = sc.particles;
     const std::string tag = fmt::format("{:04d}", mFrame++);
+    mTimes.push_back(sim.time());
     io::FieldData fd;
     fd.numbers = {{"time", sim.time()}, {"axial_strain", strain}};
     // particles
@@ -198,7 +245,13 @@ class FrameWriter {
       disp[k] = pos[k] - mInitial[static_cast<std::size_t>(p.id[k])];
       Eigen::AngleAxisd aa(p.orientation(k).normalized());
       rot[k] = aa.angle() * aa.axis();
-      const std::int32_t g = mSpec.grainOfParticleId[static_cast<std::size_t>(p.id[k])];
+      const auto pid = static_cast<std::size_t>(p.id[k]);
+      if (pid >= mSpec.grainOfParticleId.size()) {  // a membrane sphere
+        grain[k] = -1;
+        fractured[k] = 0;
+        continue;
+      }
+      const std::int32_t g = mSpec.grainOfParticleId[pid];
       grain[k] = static_cast<int>(mSpec.grainIds[g]);
       fractured[k] = gs.fractured.empty() ? 0 : gs.fractured[g];
     }
@@ -206,9 +259,10 @@ class FrameWriter {
     io::writeParticlesVtu(mDir + "/" + pf, pos, p.radius,
                           {io::DataArray::vectors("velocity", vel, "m/s"), io::DataArray::vectors("displacement", disp, "m"),
                            io::DataArray::vectors("rotation", rot, "rad"), io::DataArray::ints("agglomerate_id", grain),
-                           io::DataArray::ints("fractured", fractured)},
+                           io::DataArray::ints("fractured", fractured), membraneFlags(p)},
                           fd);
     mParticles.add(sim.time(), mDir + "/" + pf);
+    if (mMembrane) writeMembrane(sim, tag, fd);
     // contact network
     auto net = contactNetwork(sim);
     std::vector<Vec3> cp;
@@ -301,6 +355,56 @@ class FrameWriter {
   io::PvdWriter mParticles, mContacts, mBroken, mWalls;
   std::vector<Vec3> mInitial;
   int mFrame = 0;
+  // flexible membrane: "membrane" flag on the spheres, membrane.pvd series of its surface
+  const MembranePressureEffect* mMembrane = nullptr;
+  std::unique_ptr<io::PvdWriter> mMembraneSeries;
+  io::DataArray membraneFlags(const Particles& p) const {
+    std::vector<int> f(p.size(), 0);
+    if (mMembrane)
+      for (std::size_t n = 0; n < mMembrane->mesh().size(); ++n) f[mMembrane->particleIndex(n)] = 1;
+    return io::DataArray::ints("membrane", f);
+  }
+  void writeMembrane(const Simulation& sim, const std::string& tag, const io::FieldData& fd) {
+    const std::string mf = "vtk/membrane_" + tag + ".vtp";
+    const auto tri = mMembrane->mesh().triangles();
+    std::vector<int> row(tri.size());
+    for (std::size_t t = 0; t < tri.size(); ++t) row[t] = tri[t][0] / mMembrane->mesh().perRow;
+    io::writeTrianglesVtp(mDir + "/" + mf, membranePositions(sim.scene(), *mMembrane), tri, {io::DataArray::ints("row", row)}, fd);
+    mMembraneSeries->add(sim.time(), mDir + "/" + mf);
+    mMembraneSeries->write();
+  }
+
+ public:
+  void setMembrane(const MembranePressureEffect* m) {
+    mMembrane = m;
+    if (m) mMembraneSeries = std::make_unique<io::PvdWriter>(mDir + "/membrane.pvd");
+  }
+
+ private:
+  std::vector<double> mTimes;  // simulated time of each frame written (checkpoint bookkeeping)
+
+ public:
+  const std::vector<double>& frameTimes() const { return mTimes; }
+  /// Resume: the frames 0..times.size()-1 exist on disk; re-list them in the .pvd series (rewritten).
+  void restoreFrames(const std::vector<double>& times) {
+    mTimes = times;
+    mFrame = static_cast<int>(times.size());
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      const std::string tag = fmt::format("{:04d}", k);
+      mParticles.add(times[k], mDir + "/vtk/particles_" + tag + ".vtu");
+      mContacts.add(times[k], mDir + "/vtk/contacts_" + tag + ".vtp");
+      mBroken.add(times[k], mDir + "/vtk/broken_bonds_" + tag + ".vtp");
+      mWalls.add(times[k], mDir + "/vtk/walls_" + tag + ".vtp");
+      if (mMembraneSeries) mMembraneSeries->add(times[k], mDir + "/vtk/membrane_" + tag + ".vtp");
+    }
+    if (!times.empty()) {
+      mParticles.write();
+      mContacts.write();
+      mBroken.write();
+      mWalls.write();
+      if (mMembraneSeries) mMembraneSeries->write();
+    }
+  }
 };
 
 Scan scanFromState(const Specimen& spec, const GrainState& gs, const std::string& file, double strain) {
@@ -372,6 +476,205 @@ struct Sampler {
   int count = 0;
 };
 
+// ---------------------------------------------------------------------------------------------
+// checkpoint / restart (docs/checkpoint.md)
+
+/// Hashes of everything that determines a run's trajectory: a checkpoint is only resumed with equal ones.
+/// (maxSteps, the output options and the checkpoint settings are not part of it: they do not change the
+/// trajectory, so a run stopped by --steps can be extended.)
+std::map<std::string, std::string> runInputHashes(const Experiment& e, const Model& m, const Specimen& spec,
+                                                  const Scene& scene, const RunOptions& o) {
+  std::map<std::string, std::string> h;
+  h["model"] = StateHasher().add(formatModel(m)).hex();
+  StateHasher he;
+  const SpecimenGeometry& g = e.specimen;
+  he.add(std::string(testKindName(e.test)))
+      .add(static_cast<std::int64_t>(g.shape))
+      .add(g.radius).add(g.height).add(g.bottomZ)
+      .add(g.boxMin.x()).add(g.boxMin.y()).add(g.boxMin.z()).add(g.boxMax.x()).add(g.boxMax.y()).add(g.boxMax.z())
+      .add(g.confiningStress).add(static_cast<std::int64_t>(g.lateralBoundary))
+      .add(e.density).add(static_cast<std::int64_t>(e.movingPlaten)).add(e.axialStrainRate);
+  for (std::size_t c = 0; c < e.curves.cols(); ++c) he.add(e.curves.columns()[c]).add(e.curves.col(c));
+  for (const auto& sc : e.scans) he.add(sc.file).add(sc.axialStrain);
+  h["experiment"] = he.hex();
+  StateHasher hs;
+  hs.add(hashScene(scene)).add(static_cast<std::int64_t>(spec.agglomerates)).add(spec.radiusScale);
+  for (std::size_t k = 0; k < spec.grainCount(); ++k) {
+    hs.add(spec.grainIds[k]).add(spec.grainRadius[k]).add(static_cast<std::int64_t>(spec.initialBonds[k]));
+    for (auto id : spec.members[k]) hs.add(id);
+  }
+  h["specimen"] = hs.hex();
+  h["options"] = StateHasher()
+                     .add(o.timestep)
+                     .add(static_cast<std::int64_t>(std::max(1, o.threads)))
+                     .add(static_cast<std::int64_t>(o.writeVtk && !o.outDir.empty()))
+                     .add(static_cast<std::int64_t>(o.vtkFrames))
+                     .hex();
+  return h;
+}
+
+Table scanTable(const Scan& s) {
+  Table t({"id", "x", "y", "z", "radius", "qw", "qx", "qy", "qz", "fractured"});
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Quat q = s.hasOrientation ? s.orientations[i] : Quat::Identity();
+    t.addRow({static_cast<double>(s.ids[i]), s.positions[i].x(), s.positions[i].y(), s.positions[i].z(), s.radii[i], q.w(),
+              q.x(), q.y(), q.z(), s.hasFractured ? static_cast<double>(s.fractured[i]) : 0.0});
+  }
+  return t;
+}
+
+Scan scanFromTable(const Table& t, const std::string& file, double strain, bool hasOrientation, bool hasFractured) {
+  Scan s;
+  s.file = file;
+  s.axialStrain = strain;
+  s.hasOrientation = hasOrientation;
+  s.hasFractured = hasFractured;
+  for (std::size_t i = 0; i < t.rows(); ++i) {
+    s.ids.push_back(static_cast<std::int64_t>(t.at(i, "id")));
+    s.positions.emplace_back(t.at(i, "x"), t.at(i, "y"), t.at(i, "z"));
+    s.radii.push_back(t.at(i, "radius"));
+    if (hasOrientation) s.orientations.emplace_back(t.at(i, "qw"), t.at(i, "qx"), t.at(i, "qy"), t.at(i, "qz"));
+    if (hasFractured) s.fractured.push_back(static_cast<std::uint8_t>(t.at(i, "fractured")));
+  }
+  return s;
+}
+
+Table breaksTable(const std::vector<BreakRecord>& br) {
+  Table t({"time", "axial_strain", "grain_id", "mode", "x", "y", "z"});
+  for (const auto& b : br)
+    t.addRow({b.time, b.axialStrain, static_cast<double>(b.grainId), static_cast<double>(static_cast<int>(b.mode)),
+              b.position.x(), b.position.y(), b.position.z()});
+  return t;
+}
+
+std::vector<BreakRecord> breaksFromTable(const Table& t) {
+  std::vector<BreakRecord> out(t.rows());
+  for (std::size_t i = 0; i < t.rows(); ++i) {
+    out[i].time = t.at(i, "time");
+    out[i].axialStrain = t.at(i, "axial_strain");
+    out[i].grainId = static_cast<std::int64_t>(t.at(i, "grain_id"));
+    out[i].mode = static_cast<BreakMode>(static_cast<int>(t.at(i, "mode")));
+    out[i].position = Vec3(t.at(i, "x"), t.at(i, "y"), t.at(i, "z"));
+  }
+  return out;
+}
+
+void putRig(StateBlock& b, const Rig& r) { b.setReals("rig", {r.H0, r.V0, r.A0, r.bottomZ0, r.topZ0, r.R0}); }
+void getRig(const StateBlock& b, Rig& r) {
+  const auto& v = b.reals("rig");
+  if (v.size() != 6) throwFormat(b.source, "rig", std::to_string(v.size()) + " values", "damaged checkpoint", "6 values");
+  r.H0 = v[0]; r.V0 = v[1]; r.A0 = v[2]; r.bottomZ0 = v[3]; r.topZ0 = v[4]; r.R0 = v[5];
+}
+
+/// When to write checkpoints, writing them, and turning a signal into an Interrupted error.
+class Checkpointer {
+ public:
+  Checkpointer(const RunOptions& o, std::map<std::string, std::string> inputs)
+      : mPath(o.checkpointPath), mEvery(o.checkpointEvery), mSeconds(o.checkpointSeconds), mInterrupted(o.interrupted),
+        mInputs(std::move(inputs)), mLastWall(std::chrono::steady_clock::now()) {
+    if (mPath.empty()) return;
+    // leftovers of a process killed while writing (its temporary files) are never read; remove them
+    const fs::path p(mPath);
+    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    const std::string staged = p.filename().string() + ".new";
+    // one run per checkpoint: a second simulate on the same output folder is refused (the lock goes with
+    // the process, also when it is killed)
+    ensureDirectory(dir.string());
+    const std::string lock = (dir / ("." + p.filename().string() + ".lock")).string();
+    mLockFd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (mLockFd < 0) throwIo(lock, std::string("cannot create the checkpoint lock: ") + std::strerror(errno));
+    if (::flock(mLockFd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(mLockFd);
+      mLockFd = -1;
+      throw Error(Error::Info{ErrorKind::Io, mPath, {}, {},
+                              "another grainlab simulate is running with this checkpoint (output folder in use)",
+                              "one run per output folder"});
+    }
+    mLockPath = lock;
+    std::error_code ec;
+    fs::remove(dir / staged, ec);
+    // temporary files of atomic writes (".NAME.tmpPID.N", core/atomic_file.h) left in this folder and
+    // its vtk/ by a killed process: never part of the outputs; removed (this process holds the lock)
+    for (const fs::path& d : {dir, dir / "vtk"}) {
+      if (!fs::is_directory(d, ec)) continue;
+      for (const auto& entry : fs::directory_iterator(d, ec)) {
+        const std::string n = entry.path().filename().string();
+        const std::size_t t = n.rfind(".tmp");
+        if (n.size() < 2 || n[0] != '.' || t == std::string::npos || t == 0) continue;
+        const std::string rest = n.substr(t + 4);  // "PID.N"
+        const std::size_t dot = rest.find('.');
+        if (dot == std::string::npos || dot == 0) continue;
+        const std::string pid = rest.substr(0, dot), seq = rest.substr(dot + 1);
+        if (pid.find_first_not_of("0123456789") != std::string::npos || seq.empty() ||
+            seq.find_first_not_of("0123456789") != std::string::npos)
+          continue;
+        const long owner = std::stol(pid);
+        if (owner == static_cast<long>(::getpid())) continue;
+        if (::kill(static_cast<pid_t>(owner), 0) == 0 || errno != ESRCH) continue;  // the writer still runs
+        fs::remove(entry.path(), ec);
+      }
+    }
+  }
+  ~Checkpointer() {
+    if (mLockFd >= 0) {
+      std::error_code ec;
+      fs::remove(mLockPath, ec);
+      ::close(mLockFd);
+    }
+  }
+  Checkpointer(const Checkpointer&) = delete;
+  Checkpointer& operator=(const Checkpointer&) = delete;
+  bool enabled() const { return !mPath.empty(); }
+  const std::string& path() const { return mPath; }
+  const std::map<std::string, std::string>& inputs() const { return mInputs; }
+  Index written() const { return mWritten; }
+  void setLastStep(Index s) { mLastStep = s; }
+
+  /// Called at a step boundary where `block()` describes the scenario state: writes a periodic
+  /// checkpoint when due; on a signal writes one and throws the Interrupted error.
+  template <typename BlockFn>
+  void poll(const Simulation& sim, BlockFn&& block) {
+    if (mInterrupted && mInterrupted()) {
+      std::string what = "run interrupted by a signal";
+      if (enabled()) {
+        write(sim, block());
+        what += fmt::format("; checkpoint written at step {} (t = {:.6g} s): rerun the same command with --resume to continue",
+                            sim.stepCount(), sim.time());
+      } else {
+        what += "; no checkpoint written (checkpointing is off)";
+      }
+      throw Error(Error::Info{ErrorKind::Interrupted, mPath, "step", std::to_string(sim.stepCount()), what, {}});
+    }
+    if (!enabled() || sim.stepCount() == mLastStep) return;
+    bool due = mEvery > 0 && sim.stepCount() % mEvery == 0;
+    if (!due && mSeconds > 0)
+      due = std::chrono::duration<double>(std::chrono::steady_clock::now() - mLastWall).count() >= mSeconds;
+    if (due) write(sim, block());
+  }
+  void write(const Simulation& sim, const StateBlock& block) {
+    const auto t = std::chrono::steady_clock::now();
+    writeCheckpoint(mPath, sim, mInputs, {{"scenario", block}});
+    mLastStep = sim.stepCount();
+    mLastWall = std::chrono::steady_clock::now();
+    mWriteSeconds += std::chrono::duration<double>(mLastWall - t).count();
+    ++mWritten;
+  }
+  double seconds() const { return mWriteSeconds; }
+
+ private:
+  std::string mPath;
+  Index mEvery = 0;
+  double mSeconds = 0;
+  std::function<bool()> mInterrupted;
+  std::map<std::string, std::string> mInputs;
+  std::chrono::steady_clock::time_point mLastWall;
+  Index mLastStep = -1;
+  Index mWritten = 0;
+  int mLockFd = -1;
+  std::string mLockPath;
+  double mWriteSeconds = 0;
+};
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -385,9 +688,10 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, const RunOpt
 SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spec, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   validateExperiment(e, e.folder.empty() ? "experiment" : e.folder);
-  if (e.test == TestKind::Triaxial && e.specimen.lateralBoundary == LateralBoundary::FlexibleMembrane)
+  const bool membrane = e.test == TestKind::Triaxial && e.specimen.lateralBoundary == LateralBoundary::FlexibleMembrane;
+  if (membrane && e.specimen.shape != SpecimenShape::Cylinder)
     throwValue(e.folder, "specimen.lateral_boundary", "flexible_membrane",
-               "the flexible membrane boundary is not implemented yet in grainlab simulate", "rigid_servo");
+               "the flexible membrane needs a cylindrical specimen (specimen.shape = cylinder)", "rigid_servo for a box");
   if (spec.grainCount() == 0 || spec.members.size() != spec.grainCount() || spec.grainRadius.size() != spec.grainCount() ||
       spec.initialBonds.size() != spec.grainCount() || spec.grainOfParticleId.size() != spec.scene.particles.size())
     throwValue("specimen", "grains", std::to_string(spec.grainCount()), "inconsistent specimen bookkeeping",
@@ -400,7 +704,9 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   res.test = e.test;
   Scene scene = spec.scene;
   const bool lateral = e.test != TestKind::SingleParticle;
-  Rig rig = buildRig(scene, e, m, lateral);
+  Rig rig = buildRig(scene, e, m, lateral && !membrane);
+  MembraneMesh membraneMesh;
+  if (membrane) membraneMesh = addFlexibleMembrane(scene, e, m, spec);
   if (e.test == TestKind::SingleParticle) {
     // platens touch the lowest and highest sphere (an agglomerate's envelope lies inside its grain
     // sphere); strains are relative to that gap
@@ -419,9 +725,29 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   }
   res.particles = scene.particles.size();
   res.bonds = scene.bonds.size();
+  Checkpointer ckpt(o, o.checkpointPath.empty() ? std::map<std::string, std::string>{}
+                                                 : runInputHashes(e, m, spec, scene, o));
+  if (o.resume && !ckpt.enabled())
+    throwValue("", "resume", "true", "resuming needs a checkpoint path", "RunOptions::checkpointPath (--out)");
 
-  Simulation sim(std::move(scene), makeContactLaw(m), makeSimulationOptions(m, o));
+  std::unique_ptr<ContactLaw> law = makeContactLaw(m);
+  if (membrane)
+    law = std::make_unique<MembraneContactLaw>(std::move(law), membraneMesh.sphereRadius, m.get("membrane.grain_kn"),
+                                               m.get("membrane.grain_ks"), m.get("membrane.grain_friction"));
+  Simulation sim(std::move(scene), std::move(law), makeSimulationOptions(m, o));
   addModelEffects(sim, m);
+  if (membrane) {
+    ParamSet mp = Registry::instance().defaults(PluginKind::Effect, "membrane_pressure");
+    mp.set("pressure", e.specimen.confiningStress, "experiment");
+    mp.set("direction", m.get("membrane.direction"), "model");
+    mp.set("inner_surface", m.get("membrane.inner_surface"), "model");
+    auto eff = Registry::instance().makeEffect("membrane_pressure", mp, true);
+    auto* mpe = dynamic_cast<MembranePressureEffect*>(eff.get());
+    mpe->attach(std::move(membraneMesh), rig.bottom, rig.top);
+    mpe->setEdgeRowsFollowRadially(true);  // during consolidation; fixed laterally for the shear
+    rig.membrane = mpe;
+    sim.addEffect(std::move(eff));
+  }
   // servo walls for the triaxial test
   const double conf = e.specimen.confiningStress;
   if (e.test == TestKind::Triaxial) {
@@ -448,9 +774,49 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     sim.addStepHook("servo_areas", updateAreas);
   }
   sim.initialize();
+  // wall penetration, platens too fast for the time step, kinetic-energy blow-up (dem/stability.h)
+  {
+    StabilityLimits lim;
+    if (rig.membrane) lim.energyFactor = 0;  // the membrane's work is not in the energy book-keeping
+    installStabilityMonitor(sim, lim);
+  }
+  {
+    const double rate0 = m.get("time.strain_rate") > 0 ? m.get("time.strain_rate") : e.axialStrainRate;
+    checkLoadingSpeed(sim, rate0 * rig.H0, StabilityLimits{}.maxWallStepFraction,
+                      m.get("time.strain_rate") > 0 ? "time.strain_rate" : "loading.axial_strain_rate",
+                      fmt::format("{}", rate0), e.folder);
+  }
   res.timestep = sim.timestep();
   res.criticalTimestep = sim.estimateTimestep().critical;
   GrainTracker tracker(spec);
+
+  // --- resume: engine state and the scenario's bookkeeping from the checkpoint (docs/checkpoint.md)
+  int phase = 0;              // 0: before/while consolidating (triaxial), 1: axial loading
+  Index consolidationStep = 0;
+  double priorWallSeconds = 0;
+  StateBlock resumed;
+  if (o.resume) {
+    const CheckpointInfo info = readCheckpointInfo(ckpt.path());
+    requireMatchingInputs(info, ckpt.inputs());
+    auto blocks = restoreCheckpoint(ckpt.path(), sim);
+    if (!blocks.count("scenario"))
+      throwFormat(ckpt.path(), "/blocks/scenario", {}, "the checkpoint has no scenario state (not written by simulate)");
+    resumed = std::move(blocks.at("scenario"));
+    phase = static_cast<int>(resumed.integer("phase"));
+    consolidationStep = resumed.integer("consolidation_step");
+    priorWallSeconds = resumed.real("wall_seconds");
+    getRig(resumed, rig);
+    res.resumedFromStep = sim.stepCount();
+  }
+  ckpt.setLastStep(sim.stepCount());
+  auto baseBlock = [&](int ph, Index nCons) {
+    StateBlock b;
+    b.setInt("phase", ph);
+    b.setInt("consolidation_step", nCons);
+    b.set("wall_seconds", priorWallSeconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    putRig(b, rig);
+    return b;
+  };
 
   // mean grain diameter for the inertial number
   double dmean = 0;
@@ -466,11 +832,17 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   bool stopped = false;
 
   // --- triaxial: isotropic consolidation to the confining stress
-  if (e.test == TestKind::Triaxial) {
+  if (e.test == TestKind::Triaxial && phase == 0) {
     const Index maxConsolidation = 2'000'000;
-    Index n = 0;
+    double membraneLastLateral = -1e300;
+    Index n = consolidationStep;
     for (; n < maxConsolidation; ++n) {
-      if (!stepOnce()) { stopped = true; break; }
+      ckpt.poll(sim, [&] { return baseBlock(0, n); });
+      if (!stepOnce()) {
+        stopped = true;
+        if (ckpt.enabled()) ckpt.write(sim, baseBlock(0, n));  // continue later with a larger --steps
+        break;
+      }
       if (n % 200 == 199) {
         const auto& wf = sim.wallForces();
         bool ok = true;
@@ -478,6 +850,13 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
         for (Index w : {rig.top, rig.bottom}) ok = ok && std::abs(wf[w].normalForce / A - conf) < 0.02 * conf;
         for (std::size_t k = 0; k < rig.sides.size(); ++k)
           ok = ok && std::abs(wf[rig.sides[k]].normalForce / sideArea(sim.scene(), rig, k) - conf) < 0.02 * conf;
+        if (rig.membrane) {
+          // the membrane's own bonds may carry part of the pressure (where it spans grooves of the
+          // grain surface): accept a settled σ_lat (change < 0.2 % of σ3 over 200 steps) too
+          const double lat = rig.membrane->lateralStress();
+          ok = ok && (std::abs(lat - conf) < 0.02 * conf || std::abs(lat - membraneLastLateral) < 0.002 * conf);
+          membraneLastLateral = lat;
+        }
         if (ok) break;
       }
     }
@@ -490,16 +869,21 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       W.servo.enabled = false;
       W.velocity = Vec3::Zero();
     }
+    if (rig.membrane) rig.membrane->setEdgeRowsFollowRadially(false);
     rig.H0 = height(sim.scene(), rig);
     rig.A0 = area(sim.scene(), rig);
     rig.V0 = rig.A0 * rig.H0;
   }
 
   // --- axial loading
+  const bool resumeLoading = o.resume && phase == 1;  // the platen velocities are in the checkpoint
+  phase = 1;
   const double rate = m.get("time.strain_rate") > 0 ? m.get("time.strain_rate") : e.axialStrainRate;
   res.appliedStrainRate = rate;
   const double vel = rate * rig.H0;
-  if (e.movingPlaten == MovingPlaten::Top) {
+  if (resumeLoading) {
+    // the platen velocities come with the restored walls
+  } else if (e.movingPlaten == MovingPlaten::Top) {
     sim.scene().walls[rig.top].velocity = Vec3(0, 0, -vel);
   } else {
     sim.scene().walls[rig.top].velocity = Vec3(0, 0, -0.5 * vel);
@@ -540,6 +924,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   if (!o.outDir.empty()) {
     ensureDirectory(o.outDir);
     if (o.writeVtk) frames = std::make_unique<FrameWriter>(o.outDir, spec);
+    if (frames && rig.membrane) frames->setMembrane(rig.membrane);
   }
   std::size_t nextScan = 0, nextFrame = 0;
   const int nFrames = std::max(0, o.vtkFrames);
@@ -597,9 +982,65 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     std::fill(std::begin(smp.sum), std::end(smp.sum), 0.0);
   };
 
-  // initial state (strain 0)
   double eps = 0;
-  while (smp.next < smp.targets.size() && smp.targets[smp.next] <= 0) {
+  // checkpoint state of the loading phase: everything the loop below carries from step to step
+  auto loadingBlock = [&]() {
+    StateBlock b = baseBlock(1, 0);
+    b.setTable("curves", res.curves);
+    b.setInt("scans", static_cast<std::int64_t>(res.scans.size()));
+    for (std::size_t k = 0; k < res.scans.size(); ++k) {
+      const Scan& sc = res.scans[k];
+      b.setTable(fmt::format("scan_{}", k), scanTable(sc));
+      b.setText(fmt::format("scan_{}_file", k), sc.file);
+      b.setReals(fmt::format("scan_{}_meta", k), {sc.axialStrain, sc.hasOrientation ? 1.0 : 0.0, sc.hasFractured ? 1.0 : 0.0});
+    }
+    b.setTable("breaks", breaksTable(res.breaks));
+    b.set("max_inertial_number", res.maxInertialNumber);
+    b.setInts("counters", {static_cast<std::int64_t>(smp.next), smp.count, static_cast<std::int64_t>(nextScan),
+                           static_cast<std::int64_t>(nextFrame), static_cast<std::int64_t>(breaksSeen), progressed,
+                           failed ? 1 : 0});
+    b.setReals("sampler_sum", std::vector<double>(std::begin(smp.sum), std::end(smp.sum)));
+    b.setReals("loop", {eps, peak, peakDisp, smp.halfWidth});
+    if (frames) b.setReals("frame_times", frames->frameTimes());
+    return b;
+  };
+  if (resumeLoading) {
+    const StateBlock& b = resumed;
+    res.curves = b.table("curves");
+    const std::int64_t nScans = b.integer("scans");
+    for (std::int64_t k = 0; k < nScans; ++k) {
+      const auto& meta = b.reals(fmt::format("scan_{}_meta", k));
+      if (meta.size() != 3) throwFormat(b.source, fmt::format("scan_{}_meta", k), {}, "damaged checkpoint", "3 values");
+      res.scans.push_back(scanFromTable(b.table(fmt::format("scan_{}", k)), b.text(fmt::format("scan_{}_file", k)), meta[0],
+                                        meta[1] != 0, meta[2] != 0));
+    }
+    res.breaks = breaksFromTable(b.table("breaks"));
+    res.maxInertialNumber = b.real("max_inertial_number");
+    const auto c = b.ints("counters");
+    if (c.size() != 7) throwFormat(b.source, "counters", {}, "damaged checkpoint", "7 values");
+    smp.next = static_cast<std::size_t>(c[0]);
+    smp.count = static_cast<int>(c[1]);
+    nextScan = static_cast<std::size_t>(c[2]);
+    nextFrame = static_cast<std::size_t>(c[3]);
+    breaksSeen = static_cast<std::size_t>(c[4]);
+    progressed = static_cast<int>(c[5]);
+    failed = c[6] != 0;
+    const auto& sum = b.reals("sampler_sum");
+    const auto& loop = b.reals("loop");
+    if (sum.size() != 6 || loop.size() != 4) throwFormat(b.source, "sampler_sum", {}, "damaged checkpoint");
+    std::copy(sum.begin(), sum.end(), std::begin(smp.sum));
+    eps = loop[0];
+    peak = loop[1];
+    peakDisp = loop[2];
+    if (loop[3] != smp.halfWidth || smp.next > smp.targets.size() || nextScan > scanTargets.size())
+      throwValue(b.source, "loop", fmt::format("{}", loop[3]), "the checkpoint's sampling does not match the bundle");
+    if (frames) {
+      if (!b.has("frame_times")) throwFormat(b.source, "frame_times", {}, "the checkpoint was written without VTK frames");
+      frames->restoreFrames(b.reals("frame_times"));
+    }
+  }
+  // initial state (strain 0)
+  while (!resumeLoading && smp.next < smp.targets.size() && smp.targets[smp.next] <= 0) {
     smp.sum[1] = sim.wallForces()[rig.top].normalForce;
     smp.sum[2] = sim.wallForces()[rig.bottom].normalForce;
     smp.sum[3] = lateralStress(sim, rig);
@@ -609,12 +1050,17 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     emitRow(smp.targets[smp.next]);
     ++smp.next;
   }
-  handleScans(0.0, false);
+  if (!resumeLoading) handleScans(0.0, false);
   while (!stopped) {
     const bool samplesDone = smp.next >= smp.targets.size();
     const bool scansDone = nextScan >= scanTargets.size();
     if (samplesDone && scansDone) break;
-    if (!stepOnce()) { stopped = true; break; }
+    ckpt.poll(sim, loadingBlock);
+    if (!stepOnce()) {
+      stopped = true;
+      if (ckpt.enabled()) ckpt.write(sim, loadingBlock());  // continue later with a larger --steps
+      break;
+    }
     eps = strainNow();
     const auto& wf = sim.wallForces();
     const double top = wf[rig.top].normalForce, bot = wf[rig.bottom].normalForce;
@@ -678,13 +1124,19 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
                             fmt::format("inertial number {:.3g} exceeds time.max_inertial_number {:.3g}", res.maxInertialNumber,
                                         m.get("time.max_inertial_number")),
                             "a smaller strain rate or density scaling"});
-  res.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.wallSeconds = priorWallSeconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.checkpointsWritten = ckpt.written();
+  res.checkpointSeconds = ckpt.seconds();
   if (!o.outDir.empty()) {
     writeSimulationResult(o.outDir, res, e);
     if (o.writeHdf5) writeHistory(o.outDir + "/history.h5", res, spec);
     if (frames && res.scans.empty()) frames->write(sim, res.finalState, rig, res.finalStrain);
   }
-  res.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (res.completed && ckpt.enabled() && !o.keepCheckpoint) {
+    std::error_code ec;  // a completed run leaves nothing to resume (a run stopped by maxSteps keeps its checkpoint)
+    fs::remove(ckpt.path(), ec);
+  }
+  res.wallSeconds = priorWallSeconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 

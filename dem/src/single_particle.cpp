@@ -10,17 +10,39 @@
 #include "grainlab/dem/scenario.h"
 #include "grainlab/dem/simulation.h"
 #include "grainlab/dem/tracking.h"
+#include "grainlab/packing/cubic.h"
 #include "grainlab/packing/hcp.h"
+#include "grainlab/packing/random_packing.h"
 #include "grainlab/packing/shape.h"
 
 namespace grainlab::dem {
 
-CrushResult crushAgglomerate(const packing::Agglomerate& a, const Model& m, const CrushOptions& o) {
+CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, const CrushOptions& o) {
+  packing::Agglomerate scaled;
+  double radiusScale = 1.0;
+  if (o.removeOverlaps) {
+    // largest relative overlap δ/(ri + rj) over all pairs; r *= 1 − that leaves every pair at or
+    // beyond touching (O(N²), agglomerates have at most a few thousand spheres)
+    double f = 0;
+    for (std::size_t i = 0; i < a0.size(); ++i)
+      for (std::size_t j = i + 1; j < a0.size(); ++j) {
+        const double rs = a0.radii[i] + a0.radii[j];
+        const double ov = rs - (a0.centers[i] - a0.centers[j]).norm();
+        if (ov > 0) f = std::max(f, ov / rs);
+      }
+    if (f > 0) {
+      scaled = a0;
+      radiusScale = 1.0 - f * (1.0 + 1e-9);
+      for (double& r : scaled.radii) r *= radiusScale;
+    }
+  }
+  const packing::Agglomerate& a = radiusScale < 1.0 ? scaled : a0;
   if (a.size() == 0) throwValue({}, "agglomerate", "0 spheres", "empty agglomerate", "at least one sphere");
   if (!(o.platenVelocity > 0)) throwValue({}, "platen_velocity", fmt::format("{}", o.platenVelocity), "must be positive", "> 0 m/s");
   CrushResult r;
   Scene scene;
-  const double density = 2650.0;
+  const double density = o.density;
+  if (!(density > 0)) throwValue({}, "density", fmt::format("{}", density), "must be positive", "> 0 kg/m^3");
   Vec3 c = Vec3::Zero();
   for (const auto& p : a.centers) c += p;
   c /= static_cast<double>(a.size());
@@ -81,6 +103,12 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a, const Model& m, cons
   const double h0 = zhi - zlo;
   double peak = 0, peakDisp = 0;
   std::int64_t steps = 0;
+  bool split = false;
+  std::size_t lastBreaks = 0;
+  std::vector<Index> allIdx(sim.scene().particles.size());
+  for (std::size_t k = 0; k < allIdx.size(); ++k) allIdx[k] = static_cast<Index>(k);
+  double volTotal = 0;
+  for (double rr : a.radii) volTotal += rr * rr * rr;
   while (steps < o.maxSteps) {
     sim.step();
     ++steps;
@@ -93,7 +121,19 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a, const Model& m, cons
     if (steps % std::max(1, o.recordEvery) == 0)
       r.curve.addRow({disp, f, sim.wallForces()[bottom].normalForce, static_cast<double>(sim.bondBreaks().size())});
     const bool broke = !sim.bondBreaks().empty();
-    if (broke && peak > 0 && f < o.dropFraction * peak) break;
+    if (broke && !split && steps % std::max(1, o.recordEvery) == 0 && sim.bondBreaks().size() != lastBreaks) {
+      lastBreaks = sim.bondBreaks().size();
+      if (o.splitFraction >= 1.0) {
+        split = true;
+      } else {
+        std::vector<int> lab;
+        const int nc = bondComponents(sim.scene().bonds, allIdx, lab);
+        std::vector<double> vol(static_cast<std::size_t>(nc), 0.0);
+        for (std::size_t k = 0; k < lab.size(); ++k) vol[lab[k]] += a.radii[k] * a.radii[k] * a.radii[k];
+        split = *std::max_element(vol.begin(), vol.end()) < o.splitFraction * volTotal;
+      }
+    }
+    if (split && peak > 0 && f < o.dropFraction * peak) break;
     if (disp > o.maxStrain * r.diameter) break;
   }
   r.steps = steps;
@@ -106,6 +146,9 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a, const Model& m, cons
   for (std::size_t k = 0; k < all.size(); ++k) all[k] = static_cast<Index>(k);
   std::vector<int> lab;
   r.fragments = bondComponents(sim.scene().bonds, all, lab);
+  r.radiusScale = radiusScale;
+  r.meanCoordination = a.size() > 0 ? 2.0 * static_cast<double>(a.bonds.size()) / static_cast<double>(a.size()) : 0.0;
+  r.pattern = classifyFragments(a.centers, a.radii, lab, Vec3::UnitZ());
   return r;
 }
 
@@ -116,9 +159,70 @@ std::vector<CrushResult> crushStudy(const Model& m, const CrushStudyOptions& o) 
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> ud(o.diameterMin, o.diameterMax);
   std::normal_distribution<double> nd(0.0, 1.0);
+  if (o.cubicLevels < 0 || o.cubicLevels > 3)
+    throwValue({}, "cubic_levels", std::to_string(o.cubicLevels), "out of range", "0..3");
+  for (double r : o.rmin)
+    if (!(r > 0) || !std::isfinite(r)) throwValue({}, "rmin", fmt::format("{}", r), "must be positive", "> 0 m");
+  if (!(o.rmaxOverRmin >= 1.0) || !std::isfinite(o.rmaxOverRmin))
+    throwValue({}, "rmax_over_rmin", fmt::format("{}", o.rmaxOverRmin), "must be >= 1", ">= 1");
   std::vector<CrushResult> out;
   for (int k = 0; k < o.count; ++k) {
     const double d = ud(rng);
+    if (o.packing == packing::PackingKind::Cubic) {
+      // voxelised sphere of diameter d, voxel = sub-sphere diameter; surface layer at voxel size,
+      // interior 3x3x3 blocks as one sphere of 3x the diameter (seed ch. 8, Agglomerate_1)
+      const double rs = o.subRadius > 0 ? o.subRadius : (m.get("specimen.sub_radius") > 0 ? m.get("specimen.sub_radius") : d / 20.0);
+      const double hv = 2 * rs;
+      const int n = static_cast<int>(std::ceil(d / hv)) + 2;
+      const double off = 0.5 * (n - 1) * hv;
+      // random sub-voxel offset of the sphere centre (seeded) so agglomerates differ
+      std::uniform_real_distribution<double> uo(-0.5 * hv, 0.5 * hv);
+      const Vec3 c(uo(rng), uo(rng), uo(rng));
+      Mask mask(n, n, n, hv, Vec3(-off, -off, -off));
+      for (int kz = 0; kz < n; ++kz)
+        for (int ky = 0; ky < n; ++ky)
+          for (int kx = 0; kx < n; ++kx) {
+            const Vec3 x = Vec3(-off + kx * hv, -off + ky * hv, -off + kz * hv);
+            mask(kx, ky, kz) = (x - c).norm() <= 0.5 * d ? 1 : 0;
+          }
+      packing::CubicOptions cu;
+      cu.levels = o.cubicLevels;
+      cu.computeFidelity = false;
+      packing::Agglomerate a = packing::packCubic(mask, cu);
+      CrushOptions co;
+      co.platenVelocity = o.platenVelocity;
+      co.threads = o.threads;
+      co.diameter = d;
+      co.density = o.density;
+      co.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(k);
+      out.push_back(crushAgglomerate(a, m, co));
+      if (o.progress) o.progress(k + 1, o.count);
+      continue;
+    }
+    if (o.packing == packing::PackingKind::Random) {
+      packing::RandomPackingOptions ro;
+      if (!o.rmin.empty()) {
+        std::uniform_int_distribution<std::size_t> pick(0, o.rmin.size() - 1);
+        ro.rmin = o.rmin[pick(rng)];
+      } else {
+        ro.rmin = o.subRadius > 0 ? o.subRadius : (m.get("specimen.sub_radius") > 0 ? m.get("specimen.sub_radius") : d / 10.0);
+      }
+      ro.rmax = o.rmaxOverRmin * ro.rmin;
+      ro.countRule = o.countRule;
+      ro.seed = o.seed * 7919ULL + static_cast<std::uint64_t>(k) + 1;
+      ro.bondRadiusMultiplier = 1.0;  // the model's bond.radius_multiplier is applied by crushAgglomerate
+      packing::Agglomerate a = packing::packRandom(packing::sphereShape(0.5 * d), ro);
+      CrushOptions co;
+      co.removeOverlaps = true;
+      co.platenVelocity = o.platenVelocity;
+      co.threads = o.threads;
+      co.diameter = d;
+      co.density = o.density;
+      co.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(k);
+      out.push_back(crushAgglomerate(a, m, co));
+      if (o.progress) o.progress(k + 1, o.count);
+      continue;
+    }
     packing::HcpOptions h;
     h.radius = o.subRadius > 0 ? o.subRadius : (m.get("specimen.sub_radius") > 0 ? m.get("specimen.sub_radius") : d / 10.0);
     h.orientation = packing::Orientation::Fixed;
@@ -132,10 +236,75 @@ std::vector<CrushResult> crushStudy(const Model& m, const CrushStudyOptions& o) 
     co.threads = o.threads;
     co.diameter = d;
     co.seed = o.seed * 1000003ULL + static_cast<std::uint64_t>(k);
+    co.density = o.density;
     out.push_back(crushAgglomerate(a, m, co));
     if (o.progress) o.progress(k + 1, o.count);
   }
   return out;
+}
+
+FragmentPattern classifyFragments(const std::vector<Vec3>& centers, const std::vector<double>& radii,
+                                  const std::vector<int>& labels, const Vec3& axis) {
+  if (centers.size() != radii.size() || centers.size() != labels.size())
+    throwValue({}, "fragment labels", fmt::format("{} centres, {} radii, {} labels", centers.size(), radii.size(), labels.size()),
+               "sizes differ", "one label and radius per sphere");
+  FragmentPattern p;
+  if (centers.empty()) { p.mode = "intact"; return p; }
+  if (!(axis.norm() > 0)) throwValue({}, "axis", "0", "loading axis must be non-zero", "a direction");
+  const Vec3 ax = axis.normalized();
+  int nl = 0;
+  for (int l : labels) {
+    if (l < 0) throwValue({}, "fragment labels", std::to_string(l), "negative label", ">= 0");
+    nl = std::max(nl, l + 1);
+  }
+  std::vector<double> vol(nl, 0.0);
+  std::vector<int> cnt(nl, 0);
+  std::vector<Vec3> cen(nl, Vec3::Zero());
+  double vtot = 0;
+  Vec3 c0 = Vec3::Zero();
+  for (std::size_t k = 0; k < centers.size(); ++k) {
+    const double v = radii[k] * radii[k] * radii[k];
+    vol[labels[k]] += v;
+    cnt[labels[k]] += 1;
+    cen[labels[k]] += v * centers[k];
+    vtot += v;
+    c0 += v * centers[k];
+  }
+  c0 /= vtot;
+  double rb = 0;
+  for (std::size_t k = 0; k < centers.size(); ++k) rb = std::max(rb, (centers[k] - c0).norm() + radii[k]);
+  std::vector<int> order;
+  for (int l = 0; l < nl; ++l)
+    if (cnt[l] > 0) order.push_back(l);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return vol[a] != vol[b] ? vol[a] > vol[b] : a < b; });
+  p.fragments = static_cast<int>(order.size());
+  for (int l : order) {
+    if (vol[l] >= 0.1 * vtot) ++p.majorFragments;
+    if (cnt[l] == 1) ++p.detachedSpheres;
+  }
+  const int L0 = order[0];
+  p.largestFraction = vol[L0] / vtot;
+  p.secondFraction = order.size() > 1 ? vol[order[1]] / vtot : 0.0;
+  int outside = 0, shell = 0;
+  for (std::size_t k = 0; k < centers.size(); ++k) {
+    if (labels[k] == L0) continue;
+    ++outside;
+    if ((centers[k] - c0).norm() + radii[k] >= rb - 2 * radii[k] - 1e-12 * rb) ++shell;
+  }
+  p.detachedShellFraction = outside > 0 ? static_cast<double>(shell) / outside : 0.0;
+  if (order.size() > 1) {
+    const Vec3 a = cen[order[0]] / vol[order[0]], b = cen[order[1]] / vol[order[1]];
+    const Vec3 dn = b - a;
+    if (dn.norm() > 0) {
+      const double c = std::min(1.0, std::abs(dn.normalized().dot(ax)));
+      p.splitAngle = std::acos(c) * 180.0 / 3.14159265358979323846;
+    }
+  }
+  if (p.fragments == 1) p.mode = "intact";
+  else if (p.majorFragments >= 2 && p.splitAngle >= 60.0) p.mode = "axial_split";
+  else if (p.largestFraction >= 0.7 && p.detachedShellFraction >= 0.5) p.mode = "shedding";
+  else p.mode = "other";
+  return p;
 }
 
 }  // namespace grainlab::dem

@@ -2,11 +2,16 @@
 
 #include <cmath>
 #include <fmt/format.h>
+#include <array>
+#include <map>
 #include <random>
 
 #include "grainlab/core/error.h"
 #include "grainlab/dem/bond_law.h"
+#include "grainlab/packing/bonds.h"
 #include "grainlab/packing/hcp.h"
+#include "grainlab/packing/random_packing.h"
+#include "grainlab/packing/specimen.h"
 #include "grainlab/packing/shape.h"
 
 namespace grainlab::dem {
@@ -73,6 +78,93 @@ void appendAgglomerate(Specimen& sp, const packing::Agglomerate& a, std::int32_t
 }
 }  // namespace
 
+double removeInitialOverlaps(packing::Agglomerate& a) {
+  const std::size_t n = a.size();
+  std::vector<double> r = a.radii;
+  // cell grid on the largest diameter: overlapping pairs are in neighbouring cells
+  double rmax = 0;
+  Vec3 lo = Vec3::Constant(1e300);
+  for (std::size_t i = 0; i < n; ++i) {
+    rmax = std::max(rmax, a.radii[i]);
+    lo = lo.cwiseMin(a.centers[i]);
+  }
+  if (n < 2 || !(rmax > 0)) return 0;
+  const double h = 2.0 * rmax;
+  auto cellOf = [&](const Vec3& p) {
+    return std::array<long, 3>{static_cast<long>((p.x() - lo.x()) / h), static_cast<long>((p.y() - lo.y()) / h),
+                               static_cast<long>((p.z() - lo.z()) / h)};
+  };
+  std::map<std::array<long, 3>, std::vector<std::size_t>> cells;
+  for (std::size_t i = 0; i < n; ++i) cells[cellOf(a.centers[i])].push_back(i);
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = cellOf(a.centers[i]);
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz) {
+          auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == cells.end()) continue;
+          for (std::size_t j : it->second) {
+            if (j == i) continue;
+            const double d = (a.centers[i] - a.centers[j]).norm();
+            const double s = a.radii[i] + a.radii[j];
+            if (d < s) r[i] = std::min(r[i], a.radii[i] * d / s);
+          }
+        }
+    worst = std::max(worst, 1.0 - r[i] / a.radii[i]);
+  }
+  a.radii = std::move(r);
+  return worst;
+}
+
+namespace {
+/// Removes the sub-spheres that stick out of the container by more than tol × their radius (grains of
+/// a rigid-sphere compaction overlap the mold and platens by up to ~15 % of their radius), remaps the
+/// bonds and reconnects the agglomerate. Keeps at least the sphere deepest inside.
+void trimToContainer(packing::Agglomerate& a, const SpecimenGeometry& geo, double tol, double bondRadiusMultiplier) {
+  const double h = geo.initialHeight();
+  auto protrusion = [&](std::size_t k) {
+    const Vec3& p = a.centers[k];
+    const double r = a.radii[k];
+    double out = 0;
+    if (geo.shape == SpecimenShape::Cylinder) {
+      out = std::max({std::hypot(p.x(), p.y()) + r - geo.radius, geo.bottomZ - (p.z() - r), p.z() + r - (geo.bottomZ + h)});
+    } else {
+      for (int d = 0; d < 3; ++d) out = std::max({out, geo.boxMin[d] - (p[d] - r), p[d] + r - geo.boxMax[d]});
+    }
+    return out / r;
+  };
+  std::vector<std::int64_t> newIndex(a.size(), -1);
+  std::size_t kept = 0, deepest = 0;
+  double best = 1e300;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const double pr = protrusion(k);
+    if (pr < best) best = pr, deepest = k;
+    if (pr <= tol) newIndex[k] = static_cast<std::int64_t>(kept++);
+  }
+  if (kept == a.size()) return;
+  if (kept == 0) newIndex[deepest] = static_cast<std::int64_t>(kept++);
+  packing::Agglomerate b;
+  b.kind = a.kind;
+  b.grainId = a.grainId;
+  b.fidelity = a.fidelity;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (newIndex[k] >= 0) {
+      b.centers.push_back(a.centers[k]);
+      b.radii.push_back(a.radii[k]);
+    }
+  for (const auto& bond : a.bonds)
+    if (newIndex[bond.i] >= 0 && newIndex[bond.j] >= 0) {
+      auto nb = bond;
+      nb.i = static_cast<decltype(nb.i)>(newIndex[bond.i]);
+      nb.j = static_cast<decltype(nb.j)>(newIndex[bond.j]);
+      b.bonds.push_back(nb);
+    }
+  packing::fixConnectivity(b, packing::ConnectivityFix::Reconnect, bondRadiusMultiplier);
+  a = std::move(b);
+}
+}  // namespace
+
 Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const SpecimenOptions& o) {
   if (scan.size() == 0) throwValue(scan.file, "grains", "0", "scan has no grains", "at least one grain");
   if (!(o.density > 0)) throwValue({}, "density", fmt::format("{}", o.density), "must be positive", "> 0 kg/m^3");
@@ -82,6 +174,46 @@ Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const
   if (o.targetVoidRatio > 0) radii = radiiForVoidRatio(scan.radii, geometry.volume(), o.targetVoidRatio, &sp.radiusScale);
   std::mt19937_64 rng(o.seed);
   std::int64_t nextId = 0;
+  const bool random = o.agglomerates && o.agglomerateTemplate == "random";
+  if (o.agglomerates && !random && o.agglomerateTemplate != "hcp")
+    throwValue({}, "specimen.template", o.agglomerateTemplate, "unknown agglomerate template", "hcp or random");
+  packing::RandomTemplate tmpl;
+  double extent = 1.0;  // template radius (normalised units)
+  if (random) {
+    double meanR = 0;
+    for (double r : radii) meanR += r;
+    meanR /= static_cast<double>(radii.size());
+    packing::RandomPackingOptions ro;
+    ro.rmin = o.subRadius > 0 ? o.subRadius : meanR / 8.0;
+    ro.rmax = o.rmaxOverRmin * ro.rmin;
+    ro.seed = o.seed;
+    ro.bondRadiusMultiplier = o.bondTemplate.radiusMultiplier;
+    if (!(meanR > 2.0 * ro.rmax))
+      throwValue({}, "specimen.sub_radius", fmt::format("{}", ro.rmin),
+                 fmt::format("random template spheres too large for the mean grain radius {:.4g} m", meanR),
+                 "Rmax < half the mean grain radius");
+    tmpl = packing::makeRandomTemplate(2.0 * meanR, ro);
+    removeInitialOverlaps(tmpl.agglomerate);
+    // BPM leaves residual overlaps (with the container too): scale so every sub-sphere lies inside
+    // the grain's sphere and touching grains do not start with overlapping sub-spheres
+    for (std::size_t k = 0; k < tmpl.agglomerate.size(); ++k)
+      extent = std::max(extent, tmpl.agglomerate.centers[k].norm() + tmpl.agglomerate.radii[k]);
+  }
+  // random template: place it in every grain (random rotation), then remove the sub-spheres that
+  // overlap another grain's (scan grains touch and, after a rigid-sphere compaction, overlap by up to
+  // ~10 % of their radius: more than a sub-sphere), as for CT-built specimens (packing::resolveOverlaps)
+  std::vector<packing::Agglomerate> placed;
+  if (random) {
+    placed.reserve(scan.size());
+    std::normal_distribution<double> nd(0.0, 1.0);
+    for (std::size_t g = 0; g < scan.size(); ++g) {
+      Quat q(nd(rng), nd(rng), nd(rng), nd(rng));
+      q.normalize();
+      placed.push_back(packing::placeTemplate(tmpl, scan.positions[g], radii[g] / extent, q));
+      trimToContainer(placed.back(), geometry, 0.01, o.bondTemplate.radiusMultiplier);
+    }
+    packing::resolveOverlaps(placed, 0.01);
+  }
   for (std::size_t g = 0; g < scan.size(); ++g) {
     const double R = radii[g];
     const Vec3 c = scan.positions[g];
@@ -100,6 +232,12 @@ Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const
       mem.push_back(nextId++);
       sp.grainOfParticleId.push_back(gi);
       sp.initialBonds.push_back(0);
+    } else if (random) {
+      const packing::Agglomerate& a = placed[g];
+      double vsum = 0;
+      for (double r : a.radii) vsum += sphereVolume(r);
+      const double dens = o.density * sphereVolume(R) / vsum;  // agglomerate mass = grain mass
+      appendAgglomerate(sp, a, gi, dens, o, nextId, mem, "grain " + std::to_string(scan.ids[g]));
     } else {
       packing::HcpOptions h;
       h.radius = o.subRadius > 0 ? o.subRadius : R / 4.0;

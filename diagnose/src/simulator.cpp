@@ -15,8 +15,16 @@ std::string ModelState::key() const {
   return k;
 }
 
+namespace {
+std::atomic<RemoteRunner*> gRemote{nullptr};
+}
+void setRemoteRunner(RemoteRunner* runner) { gRemote = runner; }
+RemoteRunner* remoteRunner() { return gRemote; }
+
 Evaluator::Evaluator(const Simulator& sim, int threads)
-    : mSim(sim), mThreads(threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {}
+    : mSim(sim),
+      mThreads(gRemote ? std::max(1, gRemote.load()->workers())
+                       : threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()))) {}
 
 std::shared_ptr<const Recording> Evaluator::run(const ModelState& s) {
   return runMany({s}).front();
@@ -52,7 +60,13 @@ std::vector<std::shared_ptr<const Recording>> Evaluator::runMany(const std::vect
     }
   };
   int nThreads = std::min<int>(mThreads, static_cast<int>(todo.size()));
-  if (nThreads <= 1) {
+  if (RemoteRunner* remote = gRemote; remote && !todo.empty()) {
+    std::vector<ModelState> batch;
+    batch.reserve(todo.size());
+    for (std::size_t i : todo) batch.push_back(states[i]);
+    std::vector<Recording> res = remote->runBatch(mSim.name(), batch);
+    for (std::size_t t = 0; t < todo.size(); ++t) out[todo[t]] = std::make_shared<const Recording>(std::move(res[t]));
+  } else if (nThreads <= 1) {
     worker();
   } else {
     std::vector<std::thread> pool;

@@ -215,23 +215,31 @@ std::pair<double, double> phaseLevels(const Volume<float>& g, const LabelVolume&
   if (g.dims() != L.dims()) throwValue({}, "grey", "dims", "grey volume and label volume dimensions differ", "same dimensions");
   const int nx = g.nx(), ny = g.ny(), nz = g.nz();
   std::vector<float> vals[2];
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const bool fg = L(i, j, k) > 0;
-        const float x = g(i, j, k);
-        if (!std::isfinite(x)) continue;
-        bool interior = true;
-        for (int d = 1; d <= depth && interior; ++d) {
-          const int c[6][3] = {{i - d, j, k}, {i + d, j, k}, {i, j - d, k}, {i, j + d, k}, {i, j, k - d}, {i, j, k + d}};
-          for (const auto& q : c)
-            if (q[0] >= 0 && q[1] >= 0 && q[2] >= 0 && q[0] < nx && q[1] < ny && q[2] < nz && (L(q[0], q[1], q[2]) > 0) != fg) {
-              interior = false;
-              break;
-            }
+  // slabs of z in parallel (the median of the merged multiset does not depend on the order)
+#pragma omp parallel
+  {
+    std::vector<float> mine[2];
+#pragma omp for schedule(static) nowait
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const bool fg = L(i, j, k) > 0;
+          const float x = g(i, j, k);
+          if (!std::isfinite(x)) continue;
+          bool interior = true;
+          for (int d = 1; d <= depth && interior; ++d) {
+            const int c[6][3] = {{i - d, j, k}, {i + d, j, k}, {i, j - d, k}, {i, j + d, k}, {i, j, k - d}, {i, j, k + d}};
+            for (const auto& q : c)
+              if (q[0] >= 0 && q[1] >= 0 && q[2] >= 0 && q[0] < nx && q[1] < ny && q[2] < nz && (L(q[0], q[1], q[2]) > 0) != fg) {
+                interior = false;
+                break;
+              }
+          }
+          if (interior) mine[fg].push_back(x);
         }
-        if (interior) vals[fg].push_back(x);
-      }
+#pragma omp critical(grainlab_phase_levels)
+    for (int c = 0; c < 2; ++c) vals[c].insert(vals[c].end(), mine[c].begin(), mine[c].end());
+  }
   double r[2];
   for (int c = 0; c < 2; ++c) {
     if (vals[c].empty()) { r[c] = std::numeric_limits<double>::quiet_NaN(); continue; }

@@ -45,6 +45,22 @@ struct Rng {
   }
 };
 
+/// splitmix64 finaliser (a bijective 64-bit mix with full avalanche).
+std::uint64_t hashMix(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+/// Standard normal of voxel `n` under `key` (counter-based: Box-Muller on two hashed counters).
+double hashedNormal(std::uint64_t key, std::size_t n) {
+  const std::uint64_t c = 2 * static_cast<std::uint64_t>(n);
+  double u1 = (hashMix(key + (c + 1) * 0x9E3779B97F4A7C15ull) >> 11) * (1.0 / 9007199254740992.0);
+  double u2 = (hashMix(key + (c + 2) * 0x9E3779B97F4A7C15ull) >> 11) * (1.0 / 9007199254740992.0);
+  if (u1 < 1e-300) u1 = 1e-300;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+}
+
 double legendre(int l, double x) {
   switch (l) {
     case 2: return 0.5 * (3 * x * x - 1);
@@ -435,9 +451,13 @@ SynthResult synthesizePacking(const SynthOptions& o) {
     for (std::size_t n = 0; n < grey.size(); ++n) grey[n] = bg + dv * std::min(1.f, r.occ[n]);
     if (o.blurSigma > 0) grey = gaussianFilter(grey, o.blurSigma);
     const double contrast = o.grainValue - o.backgroundValue;
+    // Counter-based noise: voxel n gets a standard normal from two hashed counters of one key per
+    // scan, so every voxel is independent of every other (whatever the thread split) and the two
+    // scans are independent. (Seeding one splitmix stream per slice with consecutive seeds made
+    // slice k+2 a one-voxel shift of slice k: structured, correlated noise.)
+    const std::uint64_t noiseKey = hashMix(noiseSeed ^ 0xD1B54A32D192ED03ull);
 #pragma omp parallel for schedule(static)
     for (int k = 0; k < nz; ++k) {
-      Rng nr(noiseSeed * 1000003ull + static_cast<std::uint64_t>(k));
       for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
           double v = grey(i, j, k);
@@ -445,7 +465,7 @@ SynthResult synthesizePacking(const SynthOptions& o) {
             double rho = std::hypot(i - cx, j - cy);
             for (const auto& [rr, amp] : rings) v += amp * contrast * std::exp(-0.5 * (rho - rr) * (rho - rr) / 0.49);
           }
-          if (noiseSigma > 0) v += noiseSigma * nr.normal();
+          if (noiseSigma > 0) v += noiseSigma * hashedNormal(noiseKey, grey.index(i, j, k));
           grey(i, j, k) = static_cast<float>(v);
         }
     }

@@ -3,6 +3,7 @@
 #include "grainlab/imaging/track.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -46,8 +47,74 @@ struct Image {
   }
 };
 
+Mat3 expRot(const Vec3& w) {
+  double a = w.norm();
+  if (a < 1e-15) return Mat3::Identity();
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+/// Trilinear value of a local box image, 0 outside it (a grain's own grey contribution).
+double atZero(const Image& im, const Vec3& p) {
+  const Volume<float>& V = im.own;
+  Vec3 q = p - im.lo.cast<double>();
+  if (!(q.x() >= 0 && q.y() >= 0 && q.z() >= 0 && q.x() <= V.nx() - 1 && q.y() <= V.ny() - 1 && q.z() <= V.nz() - 1)) return 0.0;
+  return im.at(p);
+}
+
+/// Rigid Gauss-Newton registration: finds R, tr minimising sum_s w(r_s) r_s^2 with
+/// r_s = I1(R (x_s - cen) + cen + tr) - v0_s (Tukey biweights when `robust`). Returns the RMS residual.
+double registerRigid(const std::vector<Vec3>& xs, const std::vector<double>& v0, const Image& I1, const Vec3& cen, Mat3& R,
+                     Vec3& tr, int iterations, bool robust, Eigen::Vector2d* sigma = nullptr, double kappa = 1.0) {
+  double lastRms = 0;
+  if (xs.empty()) return 0;
+  std::vector<double> res(xs.size()), ab(xs.size());
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> gv = Eigen::Matrix<double, 6, 1>::Zero();
+    double ss = 0, wss = 0, ws = 0;
+    for (std::size_t s = 0; s < xs.size(); ++s) res[s] = I1.at(R * (xs[s] - cen) + cen + tr) - v0[s];
+    // Tukey biweight on the residuals: neighbours moving differently near contacts are outliers
+    for (std::size_t s = 0; s < res.size(); ++s) ab[s] = std::abs(res[s]);
+    std::nth_element(ab.begin(), ab.begin() + ab.size() / 2, ab.end());
+    const double cT = robust ? std::max(1e-6, 4.685 * 1.4826 * ab[ab.size() / 2]) : 1e300;
+    for (std::size_t s = 0; s < xs.size(); ++s) {
+      Vec3 v = R * (xs[s] - cen);
+      Vec3 y = v + cen + tr;
+      double r = res[s];
+      double u = r / cT;
+      if (std::abs(u) >= 1) continue;
+      double w = (1 - u * u) * (1 - u * u);
+      Vec3 gr = I1.grad(y);
+      Eigen::Matrix<double, 6, 1> J;
+      J.head<3>() = v.cross(gr);  // d/d(omega) of gr . (omega x v) = (v x gr) . omega
+      J.tail<3>() = gr;
+      H += w * J * J.transpose();
+      gv += w * J * r;
+      ss += r * r;
+      wss += w * r * r;
+      ws += w;
+    }
+    lastRms = std::sqrt(ss / std::max<std::size_t>(1, xs.size()));
+    H.diagonal() *= 1.0 + 1e-6;
+    if (sigma && ws > 0) {
+      // Gauss-Newton covariance: kappa * s^2 * H^-1 (kappa: correlation volume of the smoothed noise)
+      Eigen::Matrix<double, 6, 6> cov = H.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity()) * (kappa * wss / ws);
+      Eigen::SelfAdjointEigenSolver<Mat3> er(cov.topLeftCorner<3, 3>()), et(cov.bottomRightCorner<3, 3>());
+      (*sigma)[0] = std::sqrt(std::max(0.0, er.eigenvalues().maxCoeff()));
+      (*sigma)[1] = std::sqrt(std::max(0.0, et.eigenvalues().maxCoeff()));
+    }
+    Eigen::Matrix<double, 6, 1> step = H.ldlt().solve(-gv);
+    if (!step.allFinite()) break;
+    if (step.tail<3>().norm() > 2.0) step *= 2.0 / step.tail<3>().norm();
+    R = expRot(step.head<3>()) * R;
+    tr += step.tail<3>();
+    if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-4) break;
+  }
+  return lastRms;
+}
+
 /// Smoothed indicator of label `id` in its bounding box padded by `pad`.
-Image indicatorImage(const LabelVolume& L, int id, const Vec3i& bmin, const Vec3i& bmax, int pad) {
+Image indicatorImage(const LabelVolume& L, int id, const Vec3i& bmin, const Vec3i& bmax, int pad, double sigma = 1.0) {
   Image im;
   im.lo = (bmin - Vec3i::Constant(pad)).cwiseMax(Vec3i::Zero());
   Vec3i hi = (bmax + Vec3i::Constant(pad)).cwiseMin(L.dims() - Vec3i::Ones());
@@ -56,14 +123,8 @@ Image indicatorImage(const LabelVolume& L, int id, const Vec3i& bmin, const Vec3
   for (int k = 0; k < d.z(); ++k)
     for (int j = 0; j < d.y(); ++j)
       for (int i = 0; i < d.x(); ++i) v(i, j, k) = L(im.lo.x() + i, im.lo.y() + j, im.lo.z() + k) == id ? 1.f : 0.f;
-  im.own = gaussianFilter(v, 1.0);
+  im.own = gaussianFilter(v, sigma);
   return im;
-}
-
-Mat3 expRot(const Vec3& w) {
-  double a = w.norm();
-  if (a < 1e-15) return Mat3::Identity();
-  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
 }
 
 Mat3 axesRotation(const GrainRecord& a, const GrainRecord& b) {
@@ -82,6 +143,147 @@ Mat3 axesRotation(const GrainRecord& a, const GrainRecord& b) {
 bool axesReliable(const GrainRecord& g, double minGap) {
   Vec3 l = g.axisLengths.cwiseProduct(g.axisLengths);
   return l[0] > 0 && (l[0] - l[1]) / l[0] > minGap && (l[1] - l[2]) / l[1] > minGap;
+}
+/// Neighbour-compensated refinement (see track.h, step 4b). Blur mixes the grey of touching grains,
+/// and the neighbours move differently, so a grain's plain registration is pulled towards their
+/// motion. The smoothed grey above the pore level p is split between the labels in proportion to
+/// their blurred indicators B_n = G * 1[L0 = n]: grain a's template at scan-0 voxel x is
+/// p + (S0(x) - p) B_a(x) / sum_n B_n(x), its target at scan-1 point y is
+/// p + (S1(y) - p) B_a(T_a^-1 y) / (B_a(T_a^-1 y) + sum_b B_b(T_b^-1 y)), the matched neighbours b at
+/// their current motions. All grains are updated together (Jacobi) `jointIterations` times. With
+/// neighbourShareMin > 0 the samples below that share are dropped instead (masking).
+void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, const std::vector<Vec3>& c0,
+                     const std::vector<int>& m0, const Volume<float>& s0, const Volume<float>& s1, const TrackOptions& o,
+                     TrackResult& res) {
+  const double h = L0.voxelSize();
+  const double pore = phaseLevels(s0, L0).first;
+  if (!std::isfinite(pore)) return;  // no pore interior (grains fill the volume): keep the first pass
+  const int n = static_cast<int>(g0.size());
+  const int cpad = static_cast<int>(std::ceil(3.0 * o.partitionSigma)) + 1;
+  const double shareMin = o.neighbourShareMin;
+  const bool mask = shareMin > 0;
+  const double kappa = std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, o.registrationSigma), 3);
+  // blurred "any grain" indicator, and each grain's own grey contribution c_n in its padded box
+  Volume<float> any(L0.nx(), L0.ny(), L0.nz(), 1.0, Vec3::Zero(), 0.f);
+  for (std::size_t v = 0; v < L0.size(); ++v) any[v] = L0[v] > 0 ? 1.f : 0.f;
+  any = gaussianFilter(any, o.partitionSigma);
+  std::vector<Image> C(n);
+  std::vector<Vec3i> clo(n), chi(n);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int a = 0; a < n; ++a) {
+    Image im = indicatorImage(L0, g0[a].id, g0[a].bboxMin, g0[a].bboxMax, cpad, o.partitionSigma);
+    const Volume<float>& V = im.own;
+    clo[a] = im.lo;
+    chi[a] = im.lo + V.dims() - Vec3i::Ones();
+    C[a] = std::move(im);
+  }
+  std::vector<Mat3> R(n, Mat3::Identity());
+  std::vector<Vec3> T(n, Vec3::Zero());
+  for (int a = 0; a < n; ++a) {
+    R[a] = res.tracks[a].rotation.toRotationMatrix();
+    T[a] = res.tracks[a].translation / h;
+  }
+  for (int pass = 0; pass < o.jointIterations; ++pass) {
+    std::vector<Mat3> Rn = R;
+    std::vector<Vec3> Tn = T;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int a = 0; a < n; ++a) {
+      if (m0[a] < 0) continue;
+      // samples: the grain's voxels and pore voxels within 2 voxels of it (neighbour-labelled voxels as well: worse, docs)
+      const Vec3i lo = (g0[a].bboxMin - Vec3i::Constant(2)).cwiseMax(Vec3i::Zero());
+      const Vec3i hi = (g0[a].bboxMax + Vec3i::Constant(2)).cwiseMin(L0.dims() - Vec3i::Ones());
+      std::vector<Vec3> xs;
+      std::vector<double> v0;
+      for (int k = lo.z(); k <= hi.z(); ++k)
+        for (int j = lo.y(); j <= hi.y(); ++j)
+          for (int i = lo.x(); i <= hi.x(); ++i) {
+            const std::int32_t l = L0(i, j, k);
+            if (l != g0[a].id) {
+              if (l != 0) continue;
+              bool near = false;
+              for (int c = std::max(lo.z(), k - 2); c <= std::min(hi.z(), k + 2) && !near; ++c)
+                for (int bb = std::max(lo.y(), j - 2); bb <= std::min(hi.y(), j + 2) && !near; ++bb)
+                  for (int aa = std::max(lo.x(), i - 2); aa <= std::min(hi.x(), i + 2); ++aa)
+                    if (L0(aa, bb, c) == g0[a].id) { near = true; break; }
+              if (!near) continue;
+            }
+            const double w = any(i, j, k);
+            const double share = w > 1e-3 ? std::min(1.0, atZero(C[a], Vec3(i, j, k)) / w) : 1.0;
+            if (mask && share < shareMin) continue;
+            xs.emplace_back(i, j, k);
+            v0.push_back(mask ? s0(i, j, k) : pore + (s0(i, j, k) - pore) * share);
+          }
+      // neighbours: matched grains whose contribution box meets the sample box (+3 voxels of motion)
+      std::vector<int> nb;
+      for (int b = 0; b < n; ++b) {
+        if (b == a || m0[b] < 0) continue;
+        if ((chi[b].array() < lo.array() - 3).any() || (clo[b].array() > hi.array() + 3).any()) continue;
+        nb.push_back(b);
+      }
+      // target box in scan 1: the sample box moved by the current motion, padded for gradients
+      const Vec3 cen = c0[a];
+      Vec3 bmin = Vec3::Constant(1e30), bmax = Vec3::Constant(-1e30);
+      for (int cnr = 0; cnr < 8; ++cnr) {
+        Vec3 p((cnr & 1) ? hi.x() : lo.x(), (cnr & 2) ? hi.y() : lo.y(), (cnr & 4) ? hi.z() : lo.z());
+        Vec3 y = R[a] * (p - cen) + cen + T[a];
+        bmin = bmin.cwiseMin(y);
+        bmax = bmax.cwiseMax(y);
+      }
+      Image I1;
+      I1.lo = Vec3i(int(std::floor(bmin.x())) - 3, int(std::floor(bmin.y())) - 3, int(std::floor(bmin.z())) - 3).cwiseMax(Vec3i::Zero());
+      Vec3i top = Vec3i(int(std::ceil(bmax.x())) + 3, int(std::ceil(bmax.y())) + 3, int(std::ceil(bmax.z())) + 3).cwiseMin(s1.dims() - Vec3i::Ones());
+      if ((top.array() < I1.lo.array()).any()) continue;
+      Vec3i d = top - I1.lo + Vec3i::Ones();
+      I1.own = Volume<float>(d.x(), d.y(), d.z(), 1.0, Vec3::Zero(), 0.f);
+      Image share1;
+      share1.lo = I1.lo;
+      if (mask) share1.own = I1.own;
+      std::vector<Mat3> Rt(nb.size());
+      for (std::size_t q = 0; q < nb.size(); ++q) Rt[q] = R[nb[q]].transpose();
+      const Mat3 RaT = R[a].transpose();
+      for (int k = 0; k < d.z(); ++k)
+        for (int j = 0; j < d.y(); ++j)
+          for (int i = 0; i < d.x(); ++i) {
+            const Vec3 y(I1.lo.x() + i, I1.lo.y() + j, I1.lo.z() + k);
+            // blurred indicators of a and of its neighbours moved to scan 1 by their motions
+            const double own = atZero(C[a], RaT * (y - cen - T[a]) + cen);
+            double others = 0;
+            for (std::size_t q = 0; q < nb.size(); ++q) {
+              const int b = nb[q];
+              others += atZero(C[b], Rt[q] * (y - c0[b] - T[b]) + c0[b]);
+            }
+            const double share = own + others > 1e-3 ? own / (own + others) : 1.0;
+            const double v = s1(I1.lo.x() + i, I1.lo.y() + j, I1.lo.z() + k);
+            I1.own(i, j, k) = static_cast<float>(mask ? v : pore + (v - pore) * share);
+            if (mask) share1.own(i, j, k) = static_cast<float>(share);
+          }
+      if (mask) {  // drop the samples that the current motion puts where a neighbour's blur reaches
+        std::size_t kept = 0;
+        for (std::size_t q = 0; q < xs.size(); ++q)
+          if (share1.at(R[a] * (xs[q] - cen) + cen + T[a]) >= shareMin) { xs[kept] = xs[q]; v0[kept] = v0[q]; ++kept; }
+        xs.resize(kept);
+        v0.resize(kept);
+      }
+      Mat3 Ra = R[a];
+      Vec3 Ta = T[a];
+      Eigen::Vector2d sg(0, 0);
+      const double rms = registerRigid(xs, v0, I1, cen, Ra, Ta, o.registrationIterations, o.robust, &sg, kappa);
+      Rn[a] = Ra;
+      Tn[a] = Ta;
+      res.tracks[a].residual = rms;
+      res.tracks[a].rotationSigmaDeg = sg[0] * 180.0 / kPi;
+      res.tracks[a].translationSigma = sg[1] * h;
+    }
+    R.swap(Rn);
+    T.swap(Tn);
+  }
+  for (int a = 0; a < n; ++a) {
+    if (m0[a] < 0) continue;
+    GrainTrack& t = res.tracks[a];
+    t.translation = T[a] * h;
+    t.rotation = Quat(R[a]).normalized();
+    t.rotationDeg = Eigen::AngleAxisd(t.rotation).angle() * 180.0 / kPi;
+  }
 }
 }  // namespace
 
@@ -195,48 +397,30 @@ TrackResult trackGrains(const LabelVolume& L0, const LabelVolume& L1, const Trac
             v0.push_back(I0.at(Vec3(i, j, k)));
           }
       const Vec3 cen = c0[a];
-      double lastRms = 0;
-      for (int it = 0; it < o.registrationIterations; ++it) {
-        Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-        Eigen::Matrix<double, 6, 1> gv = Eigen::Matrix<double, 6, 1>::Zero();
-        double ss = 0;
-        std::vector<double> res(xs.size());
-        for (std::size_t s = 0; s < xs.size(); ++s) res[s] = I1.at(R * (xs[s] - cen) + cen + tr) - v0[s];
-        // Tukey biweight on the residuals: neighbours moving differently near contacts are outliers
-        std::vector<double> ab(res.size());
-        for (std::size_t s = 0; s < res.size(); ++s) ab[s] = std::abs(res[s]);
-        std::nth_element(ab.begin(), ab.begin() + ab.size() / 2, ab.end());
-        const double cT = o.robust ? std::max(1e-6, 4.685 * 1.4826 * ab[ab.size() / 2]) : 1e300;
-        for (std::size_t s = 0; s < xs.size(); ++s) {
-          Vec3 v = R * (xs[s] - cen);
-          Vec3 y = v + cen + tr;
-          double r = res[s];
-          double u = r / cT;
-          if (std::abs(u) >= 1) continue;
-          double w = (1 - u * u) * (1 - u * u);
-          Vec3 gr = I1.grad(y);
-          Eigen::Matrix<double, 6, 1> J;
-          J.head<3>() = v.cross(gr);  // d/d(omega) of gr . (omega x v) = (v x gr) . omega
-          J.tail<3>() = gr;
-          H += w * J * J.transpose();
-          gv += w * J * r;
-          ss += r * r;
-        }
-        lastRms = std::sqrt(ss / std::max<std::size_t>(1, xs.size()));
-        H.diagonal() *= 1.0 + 1e-6;
-        Eigen::Matrix<double, 6, 1> step = H.ldlt().solve(-gv);
-        if (!step.allFinite()) break;
-        if (step.tail<3>().norm() > 2.0) step *= 2.0 / step.tail<3>().norm();
-        R = expRot(step.head<3>()) * R;
-        tr += step.tail<3>();
-        if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-4) break;
+      // The axes give the start; where they say more than 3 degrees, start from no rotation too and
+      // keep the better fit (axes of nearly spheroidal grains may swap or flip between the scans).
+      const Vec3 tr0 = tr;
+      const Mat3 Raxes = R;
+      // correlation volume of white noise smoothed by a Gaussian of sigma s: (2 sqrt(pi) s)^3
+      const double kappa = grey0 && grey1 ? std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, o.registrationSigma), 3) : 1.0;
+      Eigen::Vector2d sg(0, 0);
+      double lastRms = registerRigid(xs, v0, I1, cen, R, tr, o.registrationIterations, o.robust, &sg, kappa);
+      if (Eigen::AngleAxisd(Raxes).angle() > 3.0 * kPi / 180.0) {
+        Mat3 R2 = Mat3::Identity();
+        Vec3 tr2 = tr0;
+        Eigen::Vector2d sg2(0, 0);
+        const double rms2 = registerRigid(xs, v0, I1, cen, R2, tr2, o.registrationIterations, o.robust, &sg2, kappa);
+        if (rms2 < lastRms) { R = R2; tr = tr2; lastRms = rms2; sg = sg2; }
       }
       t.residual = lastRms;
+      t.rotationSigmaDeg = sg[0] * 180.0 / kPi;
+      t.translationSigma = sg[1] * h;
     }
     t.translation = tr * h;
     t.rotation = Quat(R).normalized();
     t.rotationDeg = Eigen::AngleAxisd(t.rotation).angle() * 180.0 / kPi;
   }
+  if (o.refine && grey0 && grey1 && o.jointIterations > 0) jointRefinement(L0, g0, c0, m0, s0, s1, o, res);
   // --- fracture: unmatched scan-0 grains covering >= 2 unmatched scan-1 labels ----------------
   std::map<int, std::size_t> idx1;
   for (std::size_t b = 0; b < g1.size(); ++b) idx1[g1[b].id] = b;
@@ -290,13 +474,13 @@ TrackResult trackGrains(const LabelVolume& L0, const LabelVolume& L1, const Trac
 
 Table trackTable(const TrackResult& r) {
   Table t({"id0", "id1", "dx", "dy", "dz", "rotation_deg", "qw", "qx", "qy", "qz", "rotation_reliable", "cost", "residual",
-           "fractured", "fragment_count", "fragment_volume_sum"});
+           "fractured", "fragment_count", "fragment_volume_sum", "rotation_sigma_deg", "translation_sigma"});
   for (const auto& g : r.tracks) {
     double fv = 0;
     for (double v : g.fragmentVolumes) fv += v;
     t.addRow({double(g.id0), double(g.id1), g.translation.x(), g.translation.y(), g.translation.z(), g.rotationDeg,
               g.rotation.w(), g.rotation.x(), g.rotation.y(), g.rotation.z(), g.rotationReliable ? 1.0 : 0.0, g.cost,
-              g.residual, g.fractured ? 1.0 : 0.0, double(g.fragments.size()), fv});
+              g.residual, g.fractured ? 1.0 : 0.0, double(g.fragments.size()), fv, g.rotationSigmaDeg, g.translationSigma});
   }
   return t;
 }

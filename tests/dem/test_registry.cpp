@@ -41,7 +41,7 @@ TEST(Registry, EveryEntryCreatesItsPlugin) {
       }
     }
   }
-  EXPECT_EQ(reg.entries(PluginKind::Effect).size(), 6u);
+  EXPECT_EQ(reg.entries(PluginKind::Effect).size(), 7u);  // + membrane_pressure
 }
 
 TEST(Registry, UnknownNamesAndBadValues) {

@@ -129,7 +129,7 @@ TEST(Scenario, StepsLimitAndErrors) {
   t.test = TestKind::Triaxial;
   t.specimen.confiningStress = 1e4;
   t.specimen.lateralBoundary = LateralBoundary::FlexibleMembrane;
-  EXPECT_THROW(runExperiment(t, tinyModel(false), o), Error);
+  EXPECT_NO_THROW(runExperiment(t, tinyModel(false), o));  // membrane triaxial: tests/dem/test_membrane.cpp
   Experiment bad = e;
   bad.scans[0].radii[0] = -1;
   EXPECT_THROW(runExperiment(bad, tinyModel(false), o), Error);

@@ -1,6 +1,7 @@
 // Test helper: an in-memory oedometer recording made by the column model with chosen hidden physics
 // (plus reproducible noise), so every diagnose stage can be tested against a known truth.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -41,6 +42,26 @@ inline Recording oedometerTemplate(int grains = 200, int samples = 60, unsigned 
 
 /// Simulates `truth` on the template and adds multiplicative noise of relative size `noise` to the
 /// forces and absolute noise (fraction of the platen displacement) to the grain heights.
+/// Shrinks the template's grains so that no two overlap (r_i <- min_j r_i d_ij / (r_i + r_j)), in
+/// every scan: bundles written to disk must pass the reader's physical-packing check.
+inline Recording withoutOverlaps(Recording r) {
+  auto& g = r.scans[0].grains;
+  std::vector<double> rad(g.size());
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    rad[i] = g[i].radius;
+    for (std::size_t j = 0; j < g.size(); ++j) {
+      if (i == j) continue;
+      const double d = std::sqrt((g[i].x - g[j].x) * (g[i].x - g[j].x) + (g[i].y - g[j].y) * (g[i].y - g[j].y) +
+                                 (g[i].z - g[j].z) * (g[i].z - g[j].z));
+      const double s = g[i].radius + g[j].radius;
+      if (d < s) rad[i] = std::min(rad[i], g[i].radius * d / s);
+    }
+  }
+  for (auto& scan : r.scans)
+    for (std::size_t i = 0; i < scan.grains.size() && i < rad.size(); ++i) scan.grains[i].radius = rad[i];
+  return r;
+}
+
 inline Recording makeRecording(const Recording& tmpl, const ModelState& truth, double noise, unsigned seed = 11) {
   ColumnModel cm(tmpl);
   Recording r = cm.run(truth);

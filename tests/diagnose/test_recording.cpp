@@ -26,7 +26,7 @@ TEST(Recording, ReadsThePublicDevelopmentCase) {
 TEST(Recording, WriteReadRoundTripAndClearErrors) {
   fs::path dir = fs::temp_directory_path() / "grainlab_diag_rec_test";
   fs::remove_all(dir);
-  Recording t = synth::makeRecording(synth::oedometerTemplate(50, 20), synth::baselineTruth(), 0.0);
+  Recording t = synth::makeRecording(synth::withoutOverlaps(synth::oedometerTemplate(50, 20)), synth::baselineTruth(), 0.0);
   writeRecording(t, dir.string());
   Recording back = readRecording(dir.string());
   EXPECT_EQ(back.scans.size(), t.scans.size());

@@ -138,10 +138,10 @@ TEST(Pipeline, TouchingSpheres200AtSnr5MeetsIssueTargets) {
               [&] { double s = 0; for (double x : insErr) s += x; return s / insErr.size(); }(), maxIns,
               coordFrac, static_cast<double>(textbookRight) / coordN, normalMedian, normalErr.size(), seg.threshold);
   EXPECT_GE(recovered, 0.98);
-  // grey-mass volumes: typical error ~1 %; the tail comes from mass exchanged at contacts
-  EXPECT_LT(median(volErr), 0.015);
-  EXPECT_GE(volWithin3, 0.95);
-  EXPECT_LT(maxVol, 0.05);
+  // grey-mass volumes: typical error ~0.6 %, every grain within the 3 % target (measured max 2.6 %)
+  EXPECT_LT(median(volErr), 0.01);
+  EXPECT_EQ(volWithin3, 1.0);
+  EXPECT_LT(maxVol, 0.03);
   EXPECT_LT(maxCen, 0.5);
   EXPECT_LT(maxIns, 1.0);
   EXPECT_GE(coordFrac, 0.90);

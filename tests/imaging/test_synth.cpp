@@ -91,6 +91,52 @@ TEST(Synth, DeterministicWithSeed) {
   EXPECT_NE(a.scan0.grains[0].centre, c.scan0.grains[0].centre);
 }
 
+TEST(Synth, NoiseIsIndependentAcrossVoxelsSlicesAndScans) {
+  // Same geometry with and without noise (the noise does not draw from the geometry stream):
+  // the difference is the noise field. Every lag, including the (1,0,-2) lag that per-slice
+  // streams with consecutive seeds made a copy, must be uncorrelated.
+  SynthOptions o;
+  o.grainCount = 12;
+  o.snr = 5;
+  SynthResult a = synthesizePacking(o);
+  o.snr = 0;
+  SynthResult b = synthesizePacking(o);
+  ASSERT_EQ(a.scan0.grey.dims(), b.scan0.grey.dims());
+  const Volume<float>& g = a.scan0.grey;
+  auto noise = [&](const SynthResult& x, const SynthResult& y, bool second, int i, int j, int k) {
+    const Volume<float>& p = second ? x.scan1.grey : x.scan0.grey;
+    const Volume<float>& q = second ? y.scan1.grey : y.scan0.grey;
+    return double(p(i, j, k)) - double(q(i, j, k));
+  };
+  double s = 0, s2 = 0;
+  std::size_t n = 0;
+  for (int k = 0; k < g.nz(); ++k)
+    for (int j = 0; j < g.ny(); ++j)
+      for (int i = 0; i < g.nx(); ++i) { double e = noise(a, b, false, i, j, k); s += e; s2 += e * e; ++n; }
+  const double mean = s / n, var = s2 / n - mean * mean;
+  EXPECT_NEAR(mean, 0.0, 0.005);
+  EXPECT_NEAR(std::sqrt(var), 0.2, 0.005);  // contrast 1 / SNR 5
+  const int lags[][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, 0, 2}, {1, 0, -2}, {-1, 0, 2}, {2, 0, -4}, {1, 1, 1}};
+  for (const auto& L : lags) {
+    double c = 0;
+    std::size_t m = 0;
+    for (int k = std::max(0, -L[2]); k < g.nz() - std::max(0, L[2]); ++k)
+      for (int j = 0; j < g.ny() - L[1]; ++j)
+        for (int i = std::max(0, -L[0]); i < g.nx() - std::max(0, L[0]); ++i) {
+          c += (noise(a, b, false, i, j, k) - mean) * (noise(a, b, false, i + L[0], j + L[1], k + L[2]) - mean);
+          ++m;
+        }
+    EXPECT_LT(std::abs(c / m / var), 0.01) << "lag " << L[0] << "," << L[1] << "," << L[2];
+  }
+  // scan 1 noise is independent of scan 0 noise
+  ASSERT_EQ(a.scan1.grey.dims(), g.dims());
+  double c = 0;
+  for (int k = 0; k < g.nz(); ++k)
+    for (int j = 0; j < g.ny(); ++j)
+      for (int i = 0; i < g.nx(); ++i) c += noise(a, b, false, i, j, k) * noise(a, b, true, i, j, k);
+  EXPECT_LT(std::abs(c / n / var), 0.01);
+}
+
 TEST(Synth, SecondScanMotionsAndSplit) {
   SynthOptions o;
   o.grainCount = 12;

@@ -31,10 +31,12 @@ std::map<int, int> matchLabels(const LabelVolume& truth, const LabelVolume& seg)
 }  // namespace
 
 TEST(Track, EllipsoidsTranslationRotationAndFracture) {
+  // Issue-3 tracking targets on a phantom inside the "Done when" range (radii 14-18 voxels, SNR 5);
+  // the >= 200-grain statistics are in bench/imaging (bench_imaging_track) and docs/imaging.md.
   SynthOptions so;
-  so.grainCount = 24;
-  so.radiusMin = 9;
-  so.radiusMax = 11;
+  so.grainCount = 30;
+  so.radiusMin = 14;
+  so.radiusMax = 18;
   so.shape = GrainShape::Ellipsoid;
   so.aspectMax = 1.7;
   so.snr = 5;
@@ -51,7 +53,7 @@ TEST(Track, EllipsoidsTranslationRotationAndFracture) {
   std::map<int, const GrainTrack*> byId0;
   for (const auto& t : tr.tracks) byId0[t.id0] = &t;
   int checkedT = 0, checkedR = 0, fracturedOk = 0;
-  double maxT = 0, maxR = 0;
+  double maxT = 0, maxR = 0, sumZ = 0;
   for (std::size_t n = 0; n < s.motions.size(); ++n) {
     const SynthMotion& mo = s.motions[n];
     const SynthGrain& g = s.scan0.grains[n];
@@ -85,15 +87,19 @@ TEST(Track, EllipsoidsTranslationRotationAndFracture) {
       double er = Eigen::AngleAxisd(t.rotation * mo.rotation.inverse()).angle() * 180.0 / 3.14159265358979323846;
       maxR = std::max(maxR, er);
       ++checkedR;
+      ASSERT_GT(t.rotationSigmaDeg, 0.0);
+      sumZ += er / t.rotationSigmaDeg;
     }
   }
-  std::printf("tracked %d (max translation error %.3f vox), rotations %d (max error %.3f deg), lost %zu appeared %zu\n",
-              checkedT, maxT, checkedR, maxR, tr.lost.size(), tr.appeared.size());
-  EXPECT_GE(checkedT, 15);
-  EXPECT_GE(checkedR, 3);
-  EXPECT_LT(maxT, 0.3);
-  // issue target is < 1 deg; measured 1.2 deg on this phantom (see docs/imaging.md, open item)
-  EXPECT_LT(maxR, 1.5);
+  std::printf("tracked %d (max translation error %.3f vox), rotations %d (max error %.3f deg, mean error/sigma %.2f), lost %zu appeared %zu\n",
+              checkedT, maxT, checkedR, maxR, sumZ / std::max(1, checkedR), tr.lost.size(), tr.appeared.size());
+  EXPECT_GE(checkedT, 25);
+  EXPECT_GE(checkedR, 5);
+  EXPECT_LT(maxT, 0.3);  // issue target
+  EXPECT_LT(maxR, 1.0);  // issue target (non-spherical: both axis ratios > 1.15)
+  // the reported noise sigma is the right size: |error| / sigma of a 3-D rotation error ~ chi(3), mean 1.6
+  EXPECT_GT(sumZ / checkedR, 0.5);
+  EXPECT_LT(sumZ / checkedR, 4.0);
   EXPECT_EQ(fracturedOk, 1);
   EXPECT_TRUE(tr.lost.empty());
   EXPECT_TRUE(tr.appeared.empty());

@@ -2,7 +2,11 @@
 arrays and time steps, renders each to PNG and checks the image is not blank.
 
 Usage: pvbatch --force-offscreen-rendering check_outputs.py RUN_DIR SPEC.json
-SPEC.json: {"files": {"particles.pvd": {"point_arrays": ["radius", ...], "min_timesteps": 2}, ...}}
+SPEC.json: {"files": {"particles.pvd": {"point_arrays": ["radius", ...], "min_timesteps": 2}, ...},
+            "scripts": ["view.py", ...]}
+Per file: point_arrays, cell_arrays, field_arrays (names), min_timesteps, min_points, min_cells (at the
+last time step), point_range / cell_range ({"name": [lo, hi]}), render: surface | glyph | tube | slice |
+contour | none.
 Exit status 0 when every check passes; prints one line per file.
 """
 import json
@@ -29,6 +33,21 @@ def nonblank(png_path):
     return differing / float(len(rgb)), differing
 
 
+def reset_session():
+    """Deletes every view and pipeline object, so that each view script starts from an empty session."""
+    for v in list(pv.GetViews()):
+        pv.Delete(v)
+    for _ in range(20):
+        left = list(pv.GetSources().values())
+        if not left:
+            break
+        for s in left:
+            try:
+                pv.Delete(s)
+            except Exception:  # noqa: BLE001  (still has consumers: deleted in a later pass)
+                pass
+
+
 def main():
     run_dir, spec_path = sys.argv[1], sys.argv[2]
     spec = json.load(open(spec_path))
@@ -44,12 +63,13 @@ def main():
             print(f"FAIL {name}: ParaView has no reader for it")
             failures += 1
             continue
-        src.UpdatePipeline()
+        steps = list(getattr(src, "TimestepValues", []) or [])
+        # time series are checked at their last step (early steps may be empty, e.g. no bond broken yet)
+        src.UpdatePipeline(steps[-1] if steps else 0.0)
         info = src.GetDataInformation()
         npts = info.GetNumberOfPoints()
         pnames = [src.PointData.GetArray(i).GetName() for i in range(len(src.PointData))]
         cnames = [src.CellData.GetArray(i).GetName() for i in range(len(src.CellData))]
-        steps = list(getattr(src, "TimestepValues", []) or [])
         problems = []
         for a in want.get("point_arrays", []):
             if a not in pnames:
@@ -61,6 +81,40 @@ def main():
             problems.append(f"{len(steps)} time steps < {want['min_timesteps']}")
         if npts < want.get("min_points", 1):
             problems.append(f"{npts} points")
+        fnames = [src.FieldData.GetArray(i).GetName() for i in range(len(src.FieldData))]
+        for a in want.get("field_arrays", []):
+            if a not in fnames:
+                problems.append(f"field array '{a}' missing (has {fnames})")
+        if "min_cells" in want or "cell_range" in want:
+            # at the last time step (e.g. broken bonds accumulate)
+            if steps:
+                src.UpdatePipeline(steps[-1])
+            ncells = src.GetDataInformation().GetNumberOfCells()
+            if ncells < want.get("min_cells", 0):
+                problems.append(f"{ncells} cells at the last step < {want['min_cells']}")
+            for a, (lo, hi) in want.get("cell_range", {}).items():
+                arr = src.CellData.GetArray(a)
+                if arr is None:
+                    problems.append(f"cell array '{a}' missing for its range check")
+                    continue
+                r = arr.GetRange()
+                if r[0] < lo or r[1] > hi:
+                    problems.append(f"cell array '{a}' range {r} outside [{lo}, {hi}]")
+        for a, (lo, hi) in want.get("point_range", {}).items():
+            arr = src.PointData.GetArray(a)
+            if arr is None:
+                problems.append(f"point array '{a}' missing for its range check")
+                continue
+            r = arr.GetRange()
+            if r[0] < lo or r[1] > hi:
+                problems.append(f"point array '{a}' range {r} outside [{lo}, {hi}]")
+        if want.get("render") == "none":  # arrays and steps only (e.g. a series that may be empty)
+            if problems:
+                failures += 1
+                print(f"FAIL {name}: " + "; ".join(problems))
+            else:
+                print(f"OK {name}: {npts} points, arrays {pnames + cnames}, {len(steps)} steps (not rendered)")
+            continue
         # render
         view = pv.CreateRenderView()
         view.ViewSize = [400, 300]
@@ -81,6 +135,12 @@ def main():
         elif kind == "tube":
             shown = pv.Tube(Input=src)
             shown.Radius = want.get("tube_radius", 0.0) or 0.0
+        elif kind == "slice":
+            b = src.GetDataInformation().GetBounds()
+            shown = pv.Slice(Input=src)
+            shown.SliceType = "Plane"
+            shown.SliceType.Origin = [0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])]
+            shown.SliceType.Normal = [0, 0, 1]
         elif kind == "contour":
             shown = pv.Contour(Input=src, ContourBy=["POINTS", want["contour_array"]], Isosurfaces=[0.5])
         disp = pv.Show(shown, view)
@@ -106,7 +166,7 @@ def main():
         saved = sys.argv
         try:
             sys.argv = [path, "--screenshot", png]
-            pv.ResetSession() if hasattr(pv, "ResetSession") else None
+            reset_session()
             runpy.run_path(path, run_name="__main__")
             frac, n = nonblank(png)
             if frac < 0.005:

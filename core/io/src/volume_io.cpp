@@ -950,7 +950,9 @@ VolumeInfo probeVolume(const std::string& path, const VolumeReadOptions& options
       VolumeReadOptions o = options;
       o.maxBytes = std::numeric_limits<std::uint64_t>::max();
       DataHeader h = rawHeader(path, o);
-      std::uint64_t need = h.offset + static_cast<std::uint64_t>(h.info.dims.prod()) * voxelTypeSize(h.info.type);
+      // 64-bit product: dims.prod() is int and overflows for large volumes
+      std::uint64_t need = h.offset + static_cast<std::uint64_t>(h.info.dims.x()) * static_cast<std::uint64_t>(h.info.dims.y()) *
+                                          static_cast<std::uint64_t>(h.info.dims.z()) * voxelTypeSize(h.info.type);
       std::uint64_t have = fileSize(path);
       if (have != need)
         throwFormat(path, "data", fmt::format("{} bytes", have),

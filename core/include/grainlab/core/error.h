@@ -16,6 +16,7 @@ enum class ErrorKind {
   Unstable = 7,     ///< simulation instability (NaN, blow-up, overlap), time step above critical
   Resource = 8,     ///< memory limit, too large a volume
   Internal = 9,     ///< a bug: an invariant did not hold
+  Interrupted = 10, ///< stopped by SIGINT/SIGTERM (a long run wrote a checkpoint first, docs/checkpoint.md)
 };
 
 const char* errorKindName(ErrorKind kind);

@@ -18,6 +18,9 @@ struct PlotSeries {
   int axis = 1;                 ///< 1 = left y axis, 2 = right y axis
   std::string color;            ///< "" = automatic, else e.g. "#1f77b4"
   double width = 2.0;
+  /// Optional third column (same length as x): drawn as points coloured by z through the palette
+  /// (residual maps); the colour box is labelled by Plot::cbLabel.
+  std::vector<double> z;
 };
 
 class Plot {
@@ -29,6 +32,10 @@ class Plot {
   Plot& logY(bool v = true) { mLogY = v; return *this; }
   Plot& size(int w, int h) { mWidth = w; mHeight = h; return *this; }
   Plot& keyPosition(std::string k) { mKey = std::move(k); return *this; }
+  /// Label of the colour box of series with z values.
+  Plot& cbLabel(std::string l) { mCbLabel = std::move(l); return *this; }
+  /// Symmetric colour range [-a, a] with a blue-white-red palette (signed residuals); 0 = automatic.
+  Plot& symmetricPalette(double a) { mSymmetric = a; return *this; }
   /// Renders `<stem>.png` and `<stem>.svg` (stem = path without extension); returns the PNG path.
   /// Keeps `<stem>.gp` and `<stem>.dat` so users can restyle the figure.
   std::string render(const std::string& stem) const;
@@ -36,7 +43,8 @@ class Plot {
   std::string script(const std::string& dataFile, const std::string& terminal, const std::string& output) const;
 
  private:
-  std::string mTitle, mXLabel, mYLabel, mY2Label, mKey = "top left";
+  std::string mTitle, mXLabel, mYLabel, mY2Label, mKey = "top left", mCbLabel;
+  double mSymmetric = 0;
   std::vector<PlotSeries> mSeries;
   bool mLogX = false, mLogY = false;
   int mWidth = 800, mHeight = 560;

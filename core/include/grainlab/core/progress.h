@@ -22,6 +22,12 @@ class Progress {
   ~Progress();
   /// Sets the amount of work done; redraws at most ~5 times a second.
   void update(std::uint64_t done);
+  /// Same, with a note appended to the line ("123 simulations, 0.4/s").
+  void update(std::uint64_t done, const std::string& note);
+  /// Hide the rate (when the unit of work is time itself, e.g. a wall-clock budget).
+  Progress& showRate(bool v) { mShowRate = v; return *this; }
+  /// Forces the display on or off (tests; the default follows verbosity and isatty(stderr)).
+  void setEnabled(bool v) { mEnabled = v; }
   void finish();
   bool enabled() const { return mEnabled; }
   /// Text of the current status line (for tests): "DEM steps  42.0%  1.2e+04 steps/s  ETA 0:13".
@@ -32,6 +38,8 @@ class Progress {
   std::uint64_t mTotal;
   bool mEnabled;
   bool mFinished = false;
+  bool mShowRate = true;
+  std::string mNote;
   std::chrono::steady_clock::time_point mStart, mLastDraw;
 };
 

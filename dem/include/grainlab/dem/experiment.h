@@ -94,6 +94,10 @@ Scan readScan(const std::string& path, const ExperimentReadOptions& options = {}
 
 /// Validates an in-memory bundle (the same checks as the reader); `source` names it in errors.
 void validateExperiment(const Experiment& e, const std::string& source = "experiment");
+/// Part of validateExperiment: the initial scan is a physical packing inside the specimen (no two
+/// grains overlapping by more than half the smaller radius, no grain crossing a wall by more than half
+/// its radius; a single_particle test has exactly one grain). Value errors name the file and grain ids.
+void validateInitialPacking(const Experiment& e, const std::string& source = "experiment");
 
 /// Checks that `relative` is a plain relative path inside a bundle (no absolute path, no "..", no empty
 /// component, no backslash); throws a Format error naming `field` otherwise.

@@ -13,7 +13,12 @@
 /// - [bond] parallel bonds inside agglomerates: normal_stiffness (N/m^3), shear_stiffness (N/m^3),
 ///   radius_multiplier, tensile_strength_mean/sd, shear_strength_mean/sd (Pa), seed.
 /// - [specimen] `grains` = "spheres" | "agglomerates", `template` = "hcp" | "cubic" | "random",
-///   `sub_radius` (m), `target_void_ratio` (0 = keep the scan radii), `seed`.
+///   `sub_radius` (m; Rmin of the random template), `rmax_over_rmin` (random template, default 1.2),
+///   `target_void_ratio` (0 = keep the scan radii), `seed`.
+/// - [membrane] the flexible membrane of a triaxial test (lateral_boundary = flexible_membrane):
+///   sphere_radius, sphere_density, spheres_per_row, row_spacing, platen_gap_ratio, bond_kn, bond_ks,
+///   bond_strength, grain_kn, grain_ks, grain_friction, direction, inner_surface (membrane.h,
+///   docs/dem-scenarios.md).
 #pragma once
 #include <map>
 #include <string>

@@ -39,6 +39,7 @@ class NeighborList {
   void invalidate() { mBuilds = 0; mRow.clear(); mJ.clear(); mHist.clear(); }
 
  private:
+  friend struct CheckpointAccess;  // dem/src/checkpoint.cpp: lists, histories and build references
   double mSkin = 0;
   std::size_t mBuilds = 0;
   std::vector<std::int64_t> mRow, mRowOld;

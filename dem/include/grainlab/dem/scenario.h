@@ -9,7 +9,8 @@
 /// - triaxial (rigid_servo): lateral servo walls (the cylinder's radius, or four planes for a box) at
 ///   the confining stress; first isotropic consolidation (platens servo-controlled too) until all wall
 ///   stresses are within 2 % of the target, then axial compression at constant lateral stress.
-///   flexible_membrane is not implemented yet (Value error naming the field).
+///   flexible_membrane (cylinders): a membrane of bonded spheres under the cell pressure instead of the
+///   servo cylinder (membrane.h, model [membrane] keys); lateral stress, volume from the membrane.
 /// - single_particle: the grain(s) between two platens touching the lowest and highest sphere (gap H0);
 ///   the top platen (or both) moves at rate × H0; failure = the peak force before the force drops below
 ///   half of it with bonds broken (or the peak of the whole run); the curve is recorded to the end.
@@ -26,6 +27,11 @@
 /// p = the mean of axial and lateral stress (samples with p below 1 % of the maximum are skipped);
 /// its maximum is reported, and exceeding time.max_inertial_number is an Unstable error when
 /// RunOptions::enforceQuasiStatic is set.
+///
+/// Checkpoint / restart (docs/checkpoint.md): with RunOptions::checkpointPath the run writes the complete
+/// engine state and its own bookkeeping (curve rows, scans, break records, sampler, frames, phase) to an
+/// HDF5 checkpoint (dem/checkpoint.h) periodically, at a maxSteps stop and when `interrupted()` turns
+/// true (then it throws ErrorKind::Interrupted); `resume` continues from it bitwise.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -57,6 +63,14 @@ struct RunOptions {
   bool enforceQuasiStatic = false;  ///< Unstable error when the inertial number exceeds the model's limit
   bool stress = true;         ///< compute Love–Weber grain stresses for the final state
   std::function<void(double strain, double targetStrain)> progress;  ///< called ~100 times
+  // checkpoint / restart (dem/checkpoint.h, docs/checkpoint.md); results are bitwise those of an
+  // uninterrupted run with the same thread count
+  std::string checkpointPath;         ///< checkpoint file (written atomically); empty = no checkpoints, no resume
+  Index checkpointEvery = 0;          ///< write a checkpoint every N steps (0 = not by steps)
+  double checkpointSeconds = 0;       ///< ... and/or every S seconds of wall time (0 = not by time)
+  bool resume = false;                ///< continue from checkpointPath (Value error if written for other inputs)
+  bool keepCheckpoint = false;        ///< keep the checkpoint after a completed run (default: removed)
+  std::function<bool()> interrupted;  ///< polled every step: true => write a checkpoint, throw ErrorKind::Interrupted
 };
 
 /// One bond-break event in grain terms.
@@ -87,6 +101,9 @@ struct SimulationResult {
   double failureForce = 0;      ///< single_particle: N
   double tensileStrength = 0;   ///< single_particle: F/d² (Pa)
   double failureDisplacement = 0;  ///< single_particle: m
+  Index resumedFromStep = -1;   ///< step of the checkpoint this run resumed from (-1: started afresh)
+  Index checkpointsWritten = 0; ///< checkpoints written by this process
+  double checkpointSeconds = 0; ///< wall time spent writing them (s)
 };
 
 /// Runs the bundle's test from its scan_000 with the model (see the file comment): builds the specimen

@@ -60,6 +60,11 @@ class Stage {
   virtual ~Stage() = default;
   virtual const char* name() const = 0;
   virtual void run(Simulation& sim) = 0;
+  /// Checkpoint / restart (dem/checkpoint.h): a stage that carries state from one step to the next
+  /// returns it here as exact doubles and takes it back in restoreState (called after the resumed
+  /// simulation's initialize()). Default: no state.
+  virtual std::vector<double> saveState() const { return {}; }
+  virtual void restoreState(const std::vector<double>& /*state*/) {}
 };
 
 using Hook = std::function<void(Simulation&)>;
@@ -136,6 +141,7 @@ class Simulation {
   void stageRecord();
 
  private:
+  friend struct CheckpointAccess;  // dem/src/checkpoint.cpp: saves/restores the complete engine state
   /// Calls fn(in, history, i, j, wall, point) for every touching sphere pair (wall = -1) and every
   /// sphere-wall contact (j = -1) of the current neighbour lists, with a static ContactInput
   /// (geometry, radii, effective mass; zero relative velocity and dt).

@@ -11,24 +11,61 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "grainlab/core/csv.h"
 #include "grainlab/dem/model.h"
 #include "grainlab/packing/agglomerate.h"
+#include "grainlab/packing/random_packing.h"
 
 namespace grainlab::dem {
 
 struct CrushOptions {
   double platenVelocity = 0.02;  ///< m/s (seed Table 6.1)
   double dropFraction = 0.5;     ///< failure when the force falls below this fraction of the peak
+                                 ///< (only once the agglomerate has split, see splitFraction)
+  double splitFraction = 0.75;   ///< major fracture: the largest intact fragment holds less than this
+                                 ///< fraction of the sphere volume (checked every recordEvery steps).
+                                 ///< Failure force = the peak before the force falls below
+                                 ///< dropFraction x peak after the major fracture, so early asperity
+                                 ///< breakage at the platens (seed ch. 6: "the load drops and increases")
+                                 ///< does not count as failure. 1 = any load drop after a bond break.
   double maxStrain = 0.3;        ///< stop at this displacement / diameter
   double diameter = 0;           ///< m, d of σ = F/d² (0: bounding-sphere diameter of the agglomerate)
   int threads = 1;
   std::int64_t maxSteps = 50'000'000;
   std::uint64_t seed = 1;        ///< strength draw
   int recordEvery = 50;          ///< steps between curve rows
+  double density = 2650.0;       ///< kg/m^3, sub-sphere density (seed Table 6.1)
+  bool removeOverlaps = false;   ///< shrink all sub-sphere radii uniformly by the smallest factor that
+                                 ///< leaves no initial overlap (no locked-in contact force when the
+                                 ///< bonds are installed; PFC BPM: bonds installed at a low isotropic
+                                 ///< stress). Needed for random packings, whose residual overlaps
+                                 ///< (up to 5 % of Rmin) would otherwise break bonds at the first step.
 };
+
+/// Fragment pattern of a crushed agglomerate (seed ch. 8: hcp splits axially, cubic sheds boundary
+/// spheres). Fragments are the connected components of the intact bonds; geometry is taken at the
+/// initial sphere positions so the fracture surface is not blurred by the fragments' later motion.
+struct FragmentPattern {
+  int fragments = 0;              ///< bond-graph components (single spheres included)
+  int majorFragments = 0;         ///< components holding >= 10 % of the sphere volume
+  int detachedSpheres = 0;        ///< single-sphere components
+  double largestFraction = 0;     ///< sphere volume of the largest fragment / total
+  double secondFraction = 0;      ///< same for the second largest
+  double detachedShellFraction = 0;  ///< of the spheres outside the largest fragment: fraction (by count)
+                                     ///< that lay within one own diameter of the bounding sphere
+  double splitAngle = 0;          ///< deg: angle between the loading axis and the normal of the plane
+                                  ///< separating the two largest fragments (centroid-to-centroid
+                                  ///< direction); 90 = plane contains the axis (axial split); 0 if < 2
+  std::string mode;               ///< "intact", "axial_split", "shedding" or "other" (docs/dem-scenarios.md)
+};
+
+/// Classifies fragments `labels` (component id per sphere) of spheres at `centers`/`radii` loaded
+/// along `axis`.
+FragmentPattern classifyFragments(const std::vector<Vec3>& centers, const std::vector<double>& radii,
+                                  const std::vector<int>& labels, const Vec3& axis);
 
 struct CrushResult {
   double diameter = 0;
@@ -37,6 +74,9 @@ struct CrushResult {
   double tensileStrength = 0;    ///< Pa
   std::size_t spheres = 0, bonds = 0, brokenBonds = 0, tensionBreaks = 0, shearBreaks = 0;
   int fragments = 0;             ///< bond-graph components at the end
+  double meanCoordination = 0;   ///< 2 bonds / spheres of the initial agglomerate
+  double radiusScale = 1;        ///< factor applied by removeOverlaps (1 = none)
+  FragmentPattern pattern;       ///< fragment classification at the end of the run
   double timestep = 0;
   std::int64_t steps = 0;
   Table curve;                   ///< axial_displacement, top_force, bottom_force, broken_bonds
@@ -54,10 +94,22 @@ struct CrushStudyOptions {
   int threads = 1;
   std::uint64_t seed = 1;
   std::function<void(int done, int total)> progress;
+  // --- sub-sphere packing (additive) ---
+  packing::PackingKind packing = packing::PackingKind::Hcp;  ///< Hcp, Random (BPM, seed ch. 6) or Cubic
+                                 ///< (voxelised sphere, voxel = 2 subRadius, seed ch. 8 Agglomerate_1)
+  int cubicLevels = 1;           ///< Cubic: coarsening levels (1 = interior 3x spheres, as the seed)
+  std::vector<double> rmin;      ///< Random: Rmin candidates (m), one drawn uniformly per agglomerate
+                                 ///< (seed Table 6.1: 0.035e-3 and 0.045e-3); empty: the subRadius rule
+  double rmaxOverRmin = 1.2;     ///< Random: Rmax / Rmin (seed Table 6.1)
+  packing::RandomCountRule countRule = packing::RandomCountRule::MinRadius;  ///< Random: sphere count
+                                 ///< rule (MinRadius reproduces the seed's Table 7.2 counts, docs/packing.md)
+  double density = 2650.0;       ///< kg/m^3 sub-sphere density
 };
 
-/// `count` hcp agglomerates of random diameter and random lattice orientation (seeded), each with its
-/// own strength draw, crushed one after the other.
+/// `count` agglomerates of random diameter (seeded), each with its own strength draw, crushed one
+/// after the other: hcp with a random lattice orientation, random BPM packings (packRandom in a
+/// sphere of the drawn diameter, Rmin drawn from `rmin`), or cubic (voxelised sphere with a random
+/// sub-voxel centre offset, lattice aligned with the loading axis; subRadius default d/20).
 std::vector<CrushResult> crushStudy(const Model& model, const CrushStudyOptions& options);
 
 }  // namespace grainlab::dem

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "grainlab/dem/bonds.h"
+#include "grainlab/packing/agglomerate.h"
 #include "grainlab/dem/experiment.h"
 #include "grainlab/dem/scene.h"
 
@@ -39,7 +40,23 @@ struct SpecimenOptions {
   double tensileMean = 750e6, tensileSd = 175e6;  ///< per-agglomerate strength draw (Pa)
   double shearMean = 750e6, shearSd = 175e6;
   std::uint64_t seed = 1;
+  /// Agglomerate template for grains from a scan: "hcp" (lattice clipped to each grain's sphere) or
+  /// "random" (one BPM random dense packing, packing::makeRandomTemplate, made once for the mean grain
+  /// diameter with Rmin = subRadius and Rmax = rmaxOverRmin · Rmin, then placed in every grain scaled to
+  /// its radius with a random rotation, as the seed's SSP_n templates: every agglomerate has the same
+  /// sphere count).
+  std::string agglomerateTemplate = "hcp";
+  double rmaxOverRmin = 1.2;
 };
+
+/// Removes the residual overlaps a random (BPM) packing leaves between its sub-spheres: each radius
+/// becomes min(r_i, min_j r_i d_ij / (r_i + r_j)) over the spheres j it overlaps, so no pair overlaps
+/// afterwards (r_i' + r_j' <= d_ij) and the most overlapped pairs just touch. Without it the linear
+/// contacts of bonded sub-spheres start with locked-in forces: with the seed's kn = 8e6 N/m a 5 %-of-Rmin
+/// overlap at Rmin = 0.045 mm is 18 N, ~4x a 750 MPa parallel bond's strength, and bonds break at rest.
+/// Bonds are kept (a bonded pair left with a small gap starts at zero bond force). Returns the largest
+/// relative radius reduction.
+double removeInitialOverlaps(packing::Agglomerate& a);
 
 /// A scene plus the grain <-> particle bookkeeping the trackers need.
 struct Specimen {

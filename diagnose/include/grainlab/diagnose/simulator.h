@@ -43,6 +43,20 @@ class Simulator {
   virtual std::map<std::string, ParamRange> baselineParameters() const = 0;
 };
 
+/// Runs batches of simulations elsewhere (other MPI ranks: distributed.h). When one is installed,
+/// every Evaluator sends the simulations it has not cached to it instead of its own threads.
+class RemoteRunner {
+ public:
+  virtual ~RemoteRunner() = default;
+  /// Number of simulations it runs at once.
+  virtual int workers() const = 0;
+  /// Runs each state with the simulator whose name() is simulatorName; results in input order.
+  virtual std::vector<Recording> runBatch(const std::string& simulatorName, const std::vector<ModelState>& states) = 0;
+};
+/// Installs (or with nullptr removes) the process-wide RemoteRunner.
+void setRemoteRunner(RemoteRunner* runner);
+RemoteRunner* remoteRunner();
+
 /// Runs simulations in parallel (std::thread pool, `threads` workers) and caches results by
 /// ModelState::key(). Thread-safe. Counts runs and cache hits for the report.
 class Evaluator {

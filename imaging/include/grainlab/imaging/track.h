@@ -11,7 +11,14 @@
 ///    rotation; unreliable for nearly equal principal moments (spheres), then identity.
 /// 4. Refinement (default): rigid registration of the grain sub-volume (grain voxels and a 2-voxel
 ///    pore shell) of scan 0 onto scan 1 by Gauss-Newton on the grey values (trilinear, 6 parameters),
-///    or on Gaussian-smoothed label indicators without grey volumes.
+///    or on Gaussian-smoothed label indicators without grey volumes. Where the axes suggest more
+///    than 3 degrees, the registration is also started from no rotation and the better fit kept.
+/// 4b. Neighbour-compensated pass (grey volumes, `jointIterations`): blur mixes the grey of touching
+///    grains, which move differently. The smoothed grey above the pore level is split between labels
+///    in proportion to their blurred indicators (sigma `partitionSigma`); grain a's template is its
+///    own share of scan 0, its target its share of scan 1 with the neighbours' indicators moved by
+///    their first-pass motions (all grains together, Jacobi). Each track gets a noise sigma of its
+///    rotation and translation from the Gauss-Newton covariance.
 /// 5. Fracture: an unmatched scan-0 grain whose displaced footprint holds >= fragmentMinOverlap of
 ///    each of >= 2 unmatched scan-1 labels is reported fractured with those fragments.
 #pragma once
@@ -31,6 +38,13 @@ struct TrackOptions {
   double registrationSigma = 1.0; ///< voxels: Gaussian pre-smoothing of the grey volumes for registration
   double anisotropyMin = 0.04;    ///< min relative gap between principal moments for a reliable axis-based rotation
   double fragmentMinOverlap = 0.5;  ///< fraction of a fragment inside the parent's displaced footprint
+  bool maskNeighbours = true;     ///< drop samples that land on another scan-1 label (first pass)
+  int jointIterations = 1;        ///< neighbour-compensated refinement passes after the first pass (0 = off)
+  double partitionSigma = 1.3;    ///< voxels: blur of the label indicators that splits grey between touching grains
+  /// Joint pass: samples where the grain's share of the blurred label indicators is below this, in
+  /// scan 0 or moved to scan 1 (neighbours at their own motions), are dropped; 0 = keep every sample
+  /// and weight both grey images by the shares instead.
+  double neighbourShareMin = 0.0;
 };
 
 struct GrainTrack {
@@ -42,6 +56,11 @@ struct GrainTrack {
   bool rotationReliable = false;   ///< false for nearly isotropic grains without grey registration
   double cost = 0.0;
   double residual = 0.0;           ///< registration RMS residual (grey units; 0 without refinement)
+  /// Registration uncertainty (Gauss-Newton covariance kappa s^2 H^-1, kappa = correlation volume of
+  /// the smoothed noise): largest per-axis standard deviation of the rotation (deg) and of the
+  /// translation (m); 0 without refinement. Noise only: no bias from neighbours or segmentation.
+  double rotationSigmaDeg = 0.0;
+  double translationSigma = 0.0;
   bool fractured = false;
   std::vector<int> fragments;      ///< scan-1 labels of the fragments
   std::vector<double> fragmentVolumes;  ///< m^3
@@ -60,7 +79,7 @@ TrackResult trackGrains(const LabelVolume& labels0, const LabelVolume& labels1, 
                         const Volume<float>* grey0 = nullptr, const Volume<float>* grey1 = nullptr);
 
 /// tracks.csv: id0, id1, dx, dy, dz (m), rotation_deg, qw, qx, qy, qz, rotation_reliable, cost,
-/// residual, fractured, fragment_count, fragment_volume_sum (m^3).
+/// residual, fractured, fragment_count, fragment_volume_sum (m^3), rotation_sigma_deg, translation_sigma (m).
 Table trackTable(const TrackResult& r);
 
 }  // namespace grainlab::imaging

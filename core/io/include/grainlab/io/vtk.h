@@ -92,7 +92,21 @@ struct ParaviewView {
   std::string forceArray = "normal_force";
   std::string walls;          ///< .pvd/.vtp surfaces drawn translucent
   std::string title;
+  // Added for issue 8 (all optional; empty = not shown):
+  std::string brokenBonds;    ///< .pvd/.vtp of broken bonds (lines): thick tubes coloured by `brokenColourBy`
+  std::string brokenColourBy = "mode";  ///< 0 = tensile (red), 1 = shear (blue)
+  std::string bonds;          ///< .vtp of intact bonds as lines between sphere centres (e.g. pack's agglomerate.vtp): thin tubes
+  double particleOpacity = 1.0;  ///< < 1 to see bonds inside an agglomerate
+  std::string surfaces;       ///< .vtp grain surfaces (label meshes) coloured by `surfaceColourBy` (cell array)
+  std::string surfaceColourBy = "grain_id";
+  std::string image;          ///< .vti volume shown as three orthogonal slices through its centre
+  std::string imageArray;     ///< point array of the image ("label", "grey"; "" = the active scalars)
+  std::string membrane;       ///< .pvd/.vtp of a flexible membrane's surface, drawn translucent grey
 };
+
+/// A view script name beside an output file: `dir/labels.vti` -> `dir/labels_vti_view.py` (the extension
+/// is kept so that labels.vti and labels.vtp get different scripts).
+std::string viewScriptPathFor(const std::string& outputPath);
 
 /// Writes a pvpython script beside the outputs that opens a sensible view (seed Figs. 7.7, 9.5):
 /// spheres as glyphs scaled by radius and coloured by `colourBy`, force chains as tubes whose radius

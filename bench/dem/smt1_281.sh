@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Issue 10 benchmark 2: the SMT_1 oedometer with 239 agglomerates of ~281 sub-spheres (seed SSP_4:
+# random BPM template, Rmin 0.045 mm, Rmax/Rmin 1.2; Table 7.3 contact and bond constants) to 10 %
+# axial strain. Prints wall time, steps, sphere-steps/s, max inertial number and peak memory.
+#   bench/dem/smt1_281.sh BUILD_DIR [THREADS=2] [DENSITY_SCALING=100] [SAFETY=0.5] [STRAIN=0.10] [MAX_STEPS]
+# Density scaling s raises the time step by sqrt(s) and the inertial number by sqrt(s) at the seed's
+# platen speed (0.1 m/s = 15.08 1/s); summary.json reports the maximum inertial number reached so the
+# quasi-static quality of the run is stated next to its time (bench/RESULTS.md).
+set -euo pipefail
+B=${1:?usage: smt1_281.sh BUILD_DIR [THREADS] [DENSITY_SCALING] [SAFETY] [STRAIN] [MAX_STEPS]}
+T=${2:-2}; S=${3:-100}; SAF=${4:-0.5}; STRAIN=${5:-0.10}; MAXSTEPS=${6:-}
+G="$B/apps/grainlab"
+D=$(cd "$(dirname "$0")/.." && pwd)/dem-seed
+W=${TMPDIR:-/tmp}/grainlab-smt1-281; rm -rf "$W"; mkdir -p "$W"
+python3 "$D/make_smt1_like.py" "$W/loose" 239 1 >/dev/null
+"$G" -q simulate --from-experiment "$W/loose" --model "$D/compact.toml" --out "$W/compacted" --no-vtk --no-hdf5
+python3 "$D/make_smt1_bundle.py" "$W/compacted/scan_001.csv" "$W/smt1"
+# curve to STRAIN (the bundle's load.csv goes to 8 %)
+python3 - "$W/smt1" "$STRAIN" <<'PY'
+import sys, json
+d, e = sys.argv[1], float(sys.argv[2])
+n = int(round(e / 0.0005))
+open(f"{d}/load.csv", "w").write("axial_strain\n" + "".join(f"{0.0005 * k:.6f}\n" for k in range(1, n + 1)))
+j = json.load(open(f"{d}/experiment.json")); j["scans"] = [s for s in j["scans"] if s["axial_strain"] <= e]
+json.dump(j, open(f"{d}/experiment.json", "w"), indent=1)
+PY
+sed -e 's/^template = .*/template = "random"/' -e 's/^sub_radius = .*/sub_radius = 0.045e-3/' \
+    -e "s/^density_scaling = .*/density_scaling = $S/" "$D/table7_3.toml" > "$W/model.toml"
+python3 - "$W/model.toml" "$SAF" <<'PY'
+import sys
+p, saf = sys.argv[1], sys.argv[2]
+s = open(p).read().replace("[time]\n", f"[time]\nsafety = {saf}\n", 1)
+open(p, "w").write(s)
+PY
+echo "== SMT_1, 239 random agglomerates, density scaling $S, safety $SAF, $T threads, to strain $STRAIN"
+/usr/bin/time -f "TIME wall=%e s user=%U s maxrss=%M kB" "$G" simulate --from-experiment "$W/smt1" --model "$W/model.toml" \
+  --out "$W/run" --threads "$T" --no-vtk ${MAXSTEPS:+--steps $MAXSTEPS} 2>&1 | grep -E "oedometer|TIME|error"
+python3 - "$W/run/summary.json" "$W/run/load.csv" <<'PY'
+import json, sys, csv
+s = json.load(open(sys.argv[1]))
+n, steps, wall = s["particles"], s["steps"], s["wall_seconds"]
+print(f"particles {n}, bonds {s['bonds']}, steps {steps}, wall {wall:.0f} s, {n * steps / wall:.3g} sphere-steps/s, "
+      f"final strain {s['final_axial_strain']:.4f}, max inertial number {s['max_inertial_number']:.3g}, "
+      f"broken bonds {100 * s['broken_bond_fraction']:.2f} %, fractured {100 * s['fractured_fraction']:.1f} %")
+rows = list(csv.DictReader(open(sys.argv[2])))
+for r in rows[::20]:
+    print(f"  eps {float(r['axial_strain']):.4f}  sigma {float(r['axial_stress']) / 1e6:7.3f} MPa  fractured {100 * float(r['fractured_fraction']):5.1f} %")
+PY

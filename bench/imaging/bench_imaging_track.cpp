@@ -1,0 +1,145 @@
+// Tracking validation on the issue-3 "Done when" phantom: >= 200 non-spherical grains at 10-20
+// voxels per radius, SNR 5, two scans with known rigid motions and a split grain, both scans
+// segmented by the default pipeline, then tracked. Prints translation / rotation error statistics.
+// Usage: bench_imaging_track [SHAPE=ellipsoid] [GRAINS=210] [RMIN=10] [RMAX=14] [SEED=5] [MODE=default] [SNR=5]
+//   MODE: comma-separated list, each tracked on the same phantom: default | nojoint (first pass only) |
+//         shareX (neighbourShareMin = X, share0 = grey weighted by the shares) | jointN (N joint passes)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "grainlab/imaging/grain_table.h"
+#include "grainlab/imaging/segment.h"
+#include "grainlab/imaging/synth.h"
+#include "grainlab/imaging/track.h"
+
+using namespace grainlab;
+using namespace grainlab::imaging;
+
+namespace {
+std::map<int, int> matchLabels(const LabelVolume& truth, const LabelVolume& seg) {
+  std::map<std::pair<int, int>, std::int64_t> ov;
+  std::map<int, std::int64_t> tn, sn;
+  for (std::size_t n = 0; n < truth.size(); ++n) {
+    if (truth[n]) tn[truth[n]]++;
+    if (seg[n]) sn[seg[n]]++;
+    if (truth[n] && seg[n]) ov[{truth[n], seg[n]}]++;
+  }
+  std::map<int, int> m;
+  for (auto [k, c] : ov)
+    if (2 * c > tn[k.first] && 2 * c > sn[k.second]) m[k.first] = k.second;
+  return m;
+}
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5))];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using clk = std::chrono::steady_clock;
+  auto secs = [](clk::time_point a) { return std::chrono::duration<double>(clk::now() - a).count(); };
+  SynthOptions so;
+  so.shape = parseGrainShape(argc > 1 ? argv[1] : "ellipsoid");
+  so.grainCount = argc > 2 ? std::atoi(argv[2]) : 210;
+  so.radiusMin = argc > 3 ? std::atof(argv[3]) : 10;
+  so.radiusMax = argc > 4 ? std::atof(argv[4]) : 14;
+  so.seed = argc > 5 ? std::strtoull(argv[5], nullptr, 10) : 5;
+  const std::string mode = argc > 6 ? argv[6] : "default";
+  so.aspectMax = 1.7;
+  so.snr = argc > 7 ? std::atof(argv[7]) : 5.0;
+  so.fragments = 2;
+  if (const char* e = std::getenv("GRAINLAB_SYNTH_GAP")) so.contactGap = std::atof(e);
+  auto t = clk::now();
+  SynthResult s = synthesizePacking(so);
+  const double tSynth = secs(t);
+  const double h = so.voxelSize;
+  SegmentOptions sg;
+  sg.watershed.mergeRatio = 0;
+  t = clk::now();
+  SegmentResult a = segmentGrains(s.scan0.grey, sg), b = segmentGrains(s.scan1.grey, sg);
+  const double tSeg = secs(t);
+  auto m0 = matchLabels(s.scan0.labels, a.labels), m1 = matchLabels(s.scan1.labels, b.labels);
+  // truth inertia of every scan-0 grain (shape-agnostic "non-spherical" criterion)
+  GrainTableOptions go;
+  go.inscribed = false;
+  std::map<int, Vec3> truthAxes;
+  for (const auto& g : measureGrains(s.scan0.labels, go)) truthAxes[g.id] = g.axisLengths;
+  std::printf("phantom %s %zu grains r %.0f-%.0f seed %llu SNR %.1f dims %dx%dx%d (synth %.1f s, segment %.1f s)\n",
+              grainShapeName(so.shape), s.scan0.grains.size(), so.radiusMin, so.radiusMax,
+              static_cast<unsigned long long>(so.seed), so.snr, s.scan0.grey.nx(), s.scan0.grey.ny(), s.scan0.grey.nz(), tSynth, tSeg);
+  std::string modes = mode + ",";
+  for (std::size_t pos = 0, next; (next = modes.find(',', pos)) != std::string::npos; pos = next + 1) {
+  const std::string md = modes.substr(pos, next - pos);
+  TrackOptions to;
+  if (md == "nojoint") to.jointIterations = 0;
+  else if (md.rfind("share", 0) == 0) to.neighbourShareMin = std::atof(md.c_str() + 5);
+  else if (md.rfind("joint", 0) == 0 && md.size() > 5) to.jointIterations = std::atoi(md.c_str() + 5);
+  else if (md != "default") { std::fprintf(stderr, "unknown mode %s\n", md.c_str()); return 2; }
+  if (const char* e = std::getenv("GRAINLAB_TRACK_SIGMA")) to.registrationSigma = std::atof(e);
+  if (const char* e = std::getenv("GRAINLAB_TRACK_PSIGMA")) to.partitionSigma = std::atof(e);
+  if (std::getenv("GRAINLAB_TRACK_NOROBUST")) to.robust = false;
+  t = clk::now();
+  TrackResult tr = trackGrains(a.labels, b.labels, to, &s.scan0.grey, &s.scan1.grey);
+  const double tTrack = secs(t);
+  std::map<int, const GrainTrack*> byId0;
+  for (const auto& x : tr.tracks) byId0[x.id0] = &x;
+  std::vector<double> et, er, erAll, binned[4], zr, zt;
+  int fracturedTruth = 0, fracturedOk = 0, unsegmented = 0, wrongMatch = 0;
+  for (std::size_t n = 0; n < s.motions.size(); ++n) {
+    const SynthMotion& mo = s.motions[n];
+    const SynthGrain& g = s.scan0.grains[n];
+    if (!m0.count(mo.id)) { ++unsegmented; continue; }
+    const GrainTrack& x = *byId0.at(m0.at(mo.id));
+    if (mo.fractured) {
+      ++fracturedTruth;
+      bool ok = x.fractured && x.fragments.size() == mo.fragmentIds.size();
+      for (int f : mo.fragmentIds)
+        ok = ok && m1.count(f) && std::find(x.fragments.begin(), x.fragments.end(), m1.at(f)) != x.fragments.end();
+      fracturedOk += ok;
+      continue;
+    }
+    if (g.touchesBoundary) continue;
+    if (!m1.count(mo.id)) { ++unsegmented; continue; }
+    if (x.id1 != m1.at(mo.id)) { ++wrongMatch; continue; }
+    Vec3 truthT = mo.translation + (mo.rotation.toRotationMatrix() - Mat3::Identity()) * (g.centroid - g.centre);
+    et.push_back((x.translation - truthT).norm() / h);
+    double e = Eigen::AngleAxisd(x.rotation * mo.rotation.inverse()).angle() * 180.0 / 3.14159265358979323846;
+    erAll.push_back(e);
+    if (x.rotationSigmaDeg > 0) zr.push_back(e / x.rotationSigmaDeg);
+    if (x.translationSigma > 0) zt.push_back(et.back() * h / x.translationSigma);
+    Vec3 ax = truthAxes[mo.id];
+    const double aniso = std::min(ax[0] / ax[1], ax[1] / ax[2]);
+    binned[aniso < 1.15 ? 0 : aniso < 1.25 ? 1 : aniso < 1.4 ? 2 : 3].push_back(e);
+    if (ax[0] / ax[1] > 1.15 && ax[1] / ax[2] > 1.15) {
+      er.push_back(e);
+      if (std::getenv("GRAINLAB_TRACK_VERBOSE"))
+        std::printf("  grain %d rot %.2f deg err %.3f deg (sigma %.3f) trans err %.3f vox residual %.4f\n", mo.id, mo.rotationDeg, e,
+                    x.rotationSigmaDeg, et.back(), x.residual);
+    }
+  }
+  std::printf("mode %s (track %.1f s wall)\n", md.c_str(), tTrack);
+  std::printf("translation (vox, %zu grains): median %.3f p95 %.3f max %.3f\n", et.size(), quantile(et, 0.5), quantile(et, 0.95),
+              et.empty() ? 0.0 : *std::max_element(et.begin(), et.end()));
+  std::printf("rotation, triaxial grains (deg, %zu): median %.3f p95 %.3f max %.3f | all grains (%zu): median %.3f max %.3f\n",
+              er.size(), quantile(er, 0.5), quantile(er, 0.95), er.empty() ? 0.0 : *std::max_element(er.begin(), er.end()),
+              erAll.size(), quantile(erAll, 0.5), erAll.empty() ? 0.0 : *std::max_element(erAll.begin(), erAll.end()));
+  const char* binName[4] = {"< 1.15", "1.15-1.25", "1.25-1.4", ">= 1.4"};
+  std::printf("rotation by min axis ratio:");
+  for (int q = 0; q < 4; ++q)
+    std::printf(" [%s] n %zu median %.2f max %.2f |", binName[q], binned[q].size(), quantile(binned[q], 0.5),
+                binned[q].empty() ? 0.0 : *std::max_element(binned[q].begin(), binned[q].end()));
+  std::printf("\n");
+  std::printf("error / reported sigma (largest axis): rotation median %.2f p95 %.2f | translation median %.2f p95 %.2f\n",
+              quantile(zr, 0.5), quantile(zr, 0.95), quantile(zt, 0.5), quantile(zt, 0.95));
+  std::printf("fractured %d/%d right | unsegmented %d wrong match %d | lost %zu appeared %zu\n", fracturedOk, fracturedTruth,
+              unsegmented, wrongMatch, tr.lost.size(), tr.appeared.size());
+  }
+  return 0;
+}

@@ -1,0 +1,637 @@
+// Checkpoint / restart of the DEM engine state (dem/checkpoint.h, docs/checkpoint.md).
+#include "grainlab/dem/checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "grainlab/core/atomic_file.h"
+#include "grainlab/core/error.h"
+#include "grainlab/dem/simulation.h"
+#include "grainlab/io/hdf5.h"
+
+namespace fs = std::filesystem;
+
+namespace grainlab::dem {
+
+// ---------------------------------------------------------------------------------------------
+// StateBlock
+
+namespace {
+void requireKey(const std::string& key) {
+  if (key.empty() || key.rfind("__", 0) == 0)
+    throw Error(Error::Info{ErrorKind::Internal, {}, "key", key, "checkpoint keys must be non-empty and not start with '__'", {}});
+  for (char c : key)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_'))
+      throw Error(Error::Info{ErrorKind::Internal, {}, "key", key, "checkpoint state-block keys are letters, digits and '_'", {}});
+}
+constexpr double kMaxExactInt = 9007199254740992.0;  // 2^53
+constexpr const char* kKeysAttr = "__keys";          // attribute listing the attribute keys of a group
+
+std::string joinKeys(const std::map<std::string, std::string>& m) {
+  std::string s;
+  for (const auto& [k, v] : m) s += (s.empty() ? "" : ",") + k;
+  return s;
+}
+std::vector<std::string> splitKeys(const std::string& all) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  while (a < all.size()) {
+    std::size_t b = all.find(',', a);
+    if (b == std::string::npos) b = all.size();
+    if (b > a) out.push_back(all.substr(a, b - a));
+    a = b + 1;
+  }
+  return out;
+}
+}  // namespace
+
+void StateBlock::setReals(const std::string& key, std::vector<double> v) {
+  requireKey(key);
+  mReals[key] = std::move(v);
+}
+void StateBlock::setInts(const std::string& key, const std::vector<std::int64_t>& v) {
+  requireKey(key);
+  std::vector<double> d(v.size());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (std::abs(static_cast<double>(v[k])) >= kMaxExactInt)
+      throw Error(Error::Info{ErrorKind::Internal, {}, key, std::to_string(v[k]), "integer too large for a checkpoint", "|v| < 2^53"});
+    d[k] = static_cast<double>(v[k]);
+  }
+  mReals[key] = std::move(d);
+}
+void StateBlock::setText(const std::string& key, std::string v) {
+  requireKey(key);
+  mTexts[key] = std::move(v);
+}
+void StateBlock::setTable(const std::string& key, Table t) {
+  requireKey(key);
+  mTables[key] = std::move(t);
+}
+bool StateBlock::has(const std::string& key) const {
+  return mReals.count(key) || mTexts.count(key) || mTables.count(key);
+}
+const std::vector<double>& StateBlock::reals(const std::string& key) const {
+  auto it = mReals.find(key);
+  if (it == mReals.end()) throwFormat(source, key, {}, "missing entry in checkpoint state block");
+  return it->second;
+}
+double StateBlock::real(const std::string& key) const {
+  const auto& v = reals(key);
+  if (v.size() != 1) throwFormat(source, key, fmt::format("{} values", v.size()), "checkpoint entry is not a scalar", "1 value");
+  return v[0];
+}
+std::vector<std::int64_t> StateBlock::ints(const std::string& key) const {
+  const auto& v = reals(key);
+  std::vector<std::int64_t> out(v.size());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (!(std::abs(v[k]) < kMaxExactInt) || v[k] != std::floor(v[k]))
+      throwFormat(source, fmt::format("{}[{}]", key, k), fmt::format("{}", v[k]), "not an integer");
+    out[k] = static_cast<std::int64_t>(v[k]);
+  }
+  return out;
+}
+std::int64_t StateBlock::integer(const std::string& key) const {
+  auto v = ints(key);
+  if (v.size() != 1) throwFormat(source, key, fmt::format("{} values", v.size()), "checkpoint entry is not a scalar", "1 value");
+  return v[0];
+}
+const std::string& StateBlock::text(const std::string& key) const {
+  auto it = mTexts.find(key);
+  if (it == mTexts.end()) throwFormat(source, key, {}, "missing text in checkpoint state block");
+  return it->second;
+}
+const Table& StateBlock::table(const std::string& key) const {
+  auto it = mTables.find(key);
+  if (it == mTables.end()) throwFormat(source, key, {}, "missing table in checkpoint state block");
+  return it->second;
+}
+
+// ---------------------------------------------------------------------------------------------
+// hashing
+
+StateHasher& StateHasher::addBytes(const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  std::uint64_t h = mH;
+  for (std::size_t k = 0; k < n; ++k) {
+    h ^= p[k];
+    h *= 1099511628211ull;
+  }
+  mH = h;
+  return *this;
+}
+StateHasher& StateHasher::add(double v) { return addBytes(&v, sizeof v); }
+StateHasher& StateHasher::add(std::int64_t v) { return addBytes(&v, sizeof v); }
+StateHasher& StateHasher::add(const std::string& s) {
+  add(static_cast<std::int64_t>(s.size()));
+  return addBytes(s.data(), s.size());
+}
+StateHasher& StateHasher::add(const std::vector<double>& v) {
+  add(static_cast<std::int64_t>(v.size()));
+  return addBytes(v.data(), v.size() * sizeof(double));
+}
+std::string StateHasher::hex() const { return fmt::format("{:016x}", mH); }
+
+// ---------------------------------------------------------------------------------------------
+// engine state as named arrays
+
+namespace {
+
+struct Array {
+  std::string name;              // "particles/x"
+  std::vector<double> v;
+  std::vector<std::size_t> shape;  // empty: 1-D
+};
+using Snapshot = std::vector<Array>;
+
+template <typename T>
+std::vector<double> toD(const std::vector<T>& a) {
+  std::vector<double> d(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) d[k] = static_cast<double>(a[k]);
+  return d;
+}
+std::vector<double> histD(const std::vector<ContactHistory>& h) {
+  std::vector<double> d(6 * h.size());
+  for (std::size_t k = 0; k < h.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      d[6 * k + c] = h[k].fs[c];
+      d[6 * k + 3 + c] = h[k].mr[c];
+    }
+  return d;
+}
+std::vector<double> vec3D(const std::vector<Vec3>& a) {
+  std::vector<double> d(3 * a.size());
+  for (std::size_t k = 0; k < a.size(); ++k)
+    for (int c = 0; c < 3; ++c) d[3 * k + c] = a[k][c];
+  return d;
+}
+
+void addSceneArrays(Snapshot& s, const Scene& sc) {
+  const Particles& P = sc.particles;
+  auto pa = [&](const char* n, std::vector<double> v) { s.push_back({std::string("particles/") + n, std::move(v), {}}); };
+  pa("x", P.x); pa("y", P.y); pa("z", P.z);
+  pa("vx", P.vx); pa("vy", P.vy); pa("vz", P.vz);
+  pa("wx", P.wx); pa("wy", P.wy); pa("wz", P.wz);
+  pa("qw", P.qw); pa("qx", P.qx); pa("qy", P.qy); pa("qz", P.qz);
+  pa("fx", P.fx); pa("fy", P.fy); pa("fz", P.fz);
+  pa("tx", P.tx); pa("ty", P.ty); pa("tz", P.tz);
+  pa("radius", P.radius); pa("mass", P.mass); pa("inertia", P.inertia);
+  pa("agglomerate", toD(P.agglomerate)); pa("id", toD(P.id)); pa("fixed", toD(P.fixed));
+  const Bonds& B = sc.bonds;
+  auto ba = [&](const char* n, std::vector<double> v) { s.push_back({std::string("bonds/") + n, std::move(v), {}}); };
+  ba("i", toD(B.i)); ba("j", toD(B.j));
+  std::vector<double> kind(B.kind.size());
+  for (std::size_t b = 0; b < B.kind.size(); ++b) kind[b] = static_cast<double>(static_cast<int>(B.kind[b]));
+  ba("kind", kind);
+  ba("radius", B.radius); ba("kn", B.kn); ba("ks", B.ks); ba("sigma_c", B.sigmaC); ba("tau_c", B.tauC);
+  ba("agglomerate", toD(B.agglomerate)); ba("broken", toD(B.broken));
+  ba("fn", B.fn); ba("fsx", B.fsx); ba("fsy", B.fsy); ba("fsz", B.fsz);
+  ba("mn", B.mn); ba("msx", B.msx); ba("msy", B.msy); ba("msz", B.msz);
+  ba("nx", B.nx); ba("ny", B.ny); ba("nz", B.nz);
+  const std::size_t nw = sc.walls.size();
+  std::vector<double> geo(17 * nw), mot(4 * nw), servo(6 * nw);
+  for (std::size_t w = 0; w < nw; ++w) {
+    const Wall& W = sc.walls[w];
+    double* g = &geo[17 * w];
+    g[0] = static_cast<double>(static_cast<int>(W.kind));
+    g[1] = static_cast<double>(static_cast<int>(W.role));
+    for (int c = 0; c < 3; ++c) { g[2 + c] = W.point[c]; g[5 + c] = W.normal[c]; g[8 + c] = W.axisU[c]; }
+    g[11] = W.radius; g[12] = W.halfU; g[13] = W.halfV; g[14] = W.axialMin; g[15] = W.axialMax; g[16] = W.friction;
+    double* m = &mot[4 * w];
+    for (int c = 0; c < 3; ++c) m[c] = W.velocity[c];
+    m[3] = W.radialVelocity;
+    double* sv = &servo[6 * w];
+    sv[0] = W.servo.enabled ? 1 : 0; sv[1] = W.servo.targetStress; sv[2] = W.servo.area; sv[3] = W.servo.gain;
+    sv[4] = W.servo.alpha; sv[5] = W.servo.maxVelocity;
+  }
+  std::vector<double> stiff(2 * nw);
+  for (std::size_t w = 0; w < nw; ++w) { stiff[2 * w] = sc.walls[w].kn; stiff[2 * w + 1] = sc.walls[w].ks; }
+  // walls/geometry columns: kind, role, point xyz, normal xyz, axis_u xyz, radius, half_u, half_v,
+  // axial_min, axial_max, friction; walls/motion: velocity xyz, radial_velocity;
+  // walls/servo: enabled, target_stress, area, gain, alpha, max_velocity; walls/stiffness: kn, ks
+  s.push_back({"walls/geometry", geo, {nw, 17}});
+  s.push_back({"walls/motion", mot, {nw, 4}});
+  s.push_back({"walls/servo", servo, {nw, 6}});
+  s.push_back({"walls/stiffness", stiff, {nw, 2}});
+}
+
+}  // namespace
+
+/// Friend of Simulation and NeighborList: reads and writes their private state.
+struct CheckpointAccess {
+  static Snapshot capture(const Simulation& sim) {
+    Snapshot s;
+    addSceneArrays(s, sim.mScene);
+    const NeighborList& N = sim.mNeighbors;
+    s.push_back({"neighbors/row", toD(N.mRow), {}});
+    s.push_back({"neighbors/partner", toD(N.mJ), {}});
+    s.push_back({"neighbors/history", histD(N.mHist), {N.mHist.size(), 6}});
+    s.push_back({"neighbors/wall_row", toD(N.mWallRow), {}});
+    s.push_back({"neighbors/wall_particle", toD(N.mWallP), {}});
+    s.push_back({"neighbors/wall_history", histD(N.mWallHist), {N.mWallHist.size(), 6}});
+    s.push_back({"neighbors/x0", N.mX0, {}});
+    s.push_back({"neighbors/y0", N.mY0, {}});
+    s.push_back({"neighbors/z0", N.mZ0, {}});
+    s.push_back({"neighbors/wall_point0", vec3D(N.mWallPoint0), {N.mWallPoint0.size(), 3}});
+    s.push_back({"neighbors/wall_radius0", N.mWallRadius0, {}});
+    s.push_back({"neighbors/meta", {static_cast<double>(N.mBuilds), N.mSkin}, {}});
+    const std::size_t nw = sim.mWallForces.size();
+    std::vector<double> wf(6 * nw);
+    for (std::size_t w = 0; w < nw; ++w) {
+      const WallForce& f = sim.mWallForces[w];
+      double* d = &wf[6 * w];
+      d[0] = f.force.x(); d[1] = f.force.y(); d[2] = f.force.z();
+      d[3] = f.normalForce; d[4] = static_cast<double>(f.contacts); d[5] = f.stiffnessSum;
+    }
+    s.push_back({"engine/wall_forces", wf, {nw, 6}});
+    const std::size_t ne = sim.mBreaks.size();
+    std::vector<double> br(12 * ne);
+    for (std::size_t k = 0; k < ne; ++k) {
+      const BondBreakEvent& e = sim.mBreaks[k];
+      double* d = &br[12 * k];
+      d[0] = e.time; d[1] = static_cast<double>(e.step); d[2] = static_cast<double>(e.bond);
+      d[3] = static_cast<double>(e.i); d[4] = static_cast<double>(e.j); d[5] = static_cast<double>(e.agglomerate);
+      d[6] = static_cast<double>(static_cast<int>(e.mode));
+      d[7] = e.position.x(); d[8] = e.position.y(); d[9] = e.position.z(); d[10] = e.sigmaMax; d[11] = e.tauMax;
+    }
+    s.push_back({"engine/bond_breaks", br, {ne, 12}});
+    s.push_back({"engine/scalars",
+                 {sim.mTime, sim.mDt, sim.mDampingWork, sim.mKineticRef, static_cast<double>(sim.mStep),
+                  static_cast<double>(sim.mContactCount), static_cast<double>(sim.mPairContacts), sim.mOptions.skin},
+                 {}});
+    for (std::size_t k = 0; k < sim.mStages.size(); ++k)
+      s.push_back({stageDataset(k, sim.mStages[k]->name()), sim.mStages[k]->saveState(), {}});
+    return s;
+  }
+  /// "stages/<position>_<name>" (name reduced to letters, digits and '_').
+  static std::string stageDataset(std::size_t k, const char* name) {
+    std::string n = name ? name : "";
+    for (char& c : n)
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) c = '_';
+    return fmt::format("stages/{}_{}", k, n);
+  }
+
+  static void apply(const Snapshot& s, Simulation& sim, const std::string& file) {
+    std::map<std::string, const Array*> by;
+    for (const auto& a : s) by[a.name] = &a;
+    auto get = [&](const std::string& name, std::size_t n, std::size_t width = 1) -> const std::vector<double>& {
+      auto it = by.find(name);
+      if (it == by.end()) throwFormat(file, "/" + name, {}, "missing dataset in checkpoint");
+      if (it->second->v.size() != n * width)
+        throwFormat(file, "/" + name, fmt::format("{} values", it->second->v.size()), "dataset has the wrong size",
+                    fmt::format("{} values", n * width));
+      return it->second->v;
+    };
+    auto sized = [&](const std::string& name) -> const std::vector<double>& {
+      auto it = by.find(name);
+      if (it == by.end()) throwFormat(file, "/" + name, {}, "missing dataset in checkpoint");
+      return it->second->v;
+    };
+    auto asInt = [&](const std::string& name, double v, double lo, double hi) {
+      if (!(v >= lo && v <= hi) || v != std::floor(v))
+        throwFormat(file, "/" + name, fmt::format("{}", v), "not a valid integer", fmt::format("in [{}, {}]", lo, hi));
+      return v;
+    };
+    auto ints = [&]<typename T>(std::vector<T>& dst, const std::string& name, std::size_t n, double lo, double hi) {
+      const auto& v = get(name, n);
+      dst.resize(n);
+      for (std::size_t k = 0; k < n; ++k) dst[k] = static_cast<T>(asInt(name, v[k], lo, hi));
+    };
+    auto hist = [&](std::vector<ContactHistory>& dst, const std::string& name) {
+      const auto& v = sized(name);
+      if (v.size() % 6) throwFormat(file, "/" + name, fmt::format("{} values", v.size()), "not a multiple of 6");
+      dst.resize(v.size() / 6);
+      for (std::size_t k = 0; k < dst.size(); ++k)
+        for (int c = 0; c < 3; ++c) { dst[k].fs[c] = v[6 * k + c]; dst[k].mr[c] = v[6 * k + 3 + c]; }
+    };
+
+    Scene& sc = sim.mScene;
+    Particles& P = sc.particles;
+    const std::size_t n = P.size();
+    auto pd = [&](std::vector<double>& dst, const char* name) { dst = get(std::string("particles/") + name, n); };
+    pd(P.x, "x"); pd(P.y, "y"); pd(P.z, "z");
+    pd(P.vx, "vx"); pd(P.vy, "vy"); pd(P.vz, "vz");
+    pd(P.wx, "wx"); pd(P.wy, "wy"); pd(P.wz, "wz");
+    pd(P.qw, "qw"); pd(P.qx, "qx"); pd(P.qy, "qy"); pd(P.qz, "qz");
+    pd(P.fx, "fx"); pd(P.fy, "fy"); pd(P.fz, "fz");
+    pd(P.tx, "tx"); pd(P.ty, "ty"); pd(P.tz, "tz");
+    pd(P.radius, "radius"); pd(P.mass, "mass"); pd(P.inertia, "inertia");
+    ints(P.agglomerate, "particles/agglomerate", n, -2147483648.0, 2147483647.0);
+    ints(P.id, "particles/id", n, -kMaxExactInt, kMaxExactInt);
+    ints(P.fixed, "particles/fixed", n, 0, 63);
+
+    Bonds& B = sc.bonds;
+    const std::size_t nb = B.size();
+    const double pmax = static_cast<double>(n) - 1;
+    ints(B.i, "bonds/i", nb, 0, pmax);
+    ints(B.j, "bonds/j", nb, 0, pmax);
+    {
+      std::vector<int> k;
+      ints(k, "bonds/kind", nb, 0, 1);
+      for (std::size_t b = 0; b < nb; ++b) B.kind[b] = static_cast<BondKind>(k[b]);
+    }
+    auto bd = [&](std::vector<double>& dst, const char* name) { dst = get(std::string("bonds/") + name, nb); };
+    bd(B.radius, "radius"); bd(B.kn, "kn"); bd(B.ks, "ks"); bd(B.sigmaC, "sigma_c"); bd(B.tauC, "tau_c");
+    ints(B.agglomerate, "bonds/agglomerate", nb, -2147483648.0, 2147483647.0);
+    ints(B.broken, "bonds/broken", nb, 0, 1);
+    bd(B.fn, "fn"); bd(B.fsx, "fsx"); bd(B.fsy, "fsy"); bd(B.fsz, "fsz");
+    bd(B.mn, "mn"); bd(B.msx, "msx"); bd(B.msy, "msy"); bd(B.msz, "msz");
+    bd(B.nx, "nx"); bd(B.ny, "ny"); bd(B.nz, "nz");
+
+    const std::size_t nw = sc.walls.size();
+    const auto& geo = get("walls/geometry", nw, 17);
+    const auto& mot = get("walls/motion", nw, 4);
+    const auto& servo = get("walls/servo", nw, 6);
+    const auto& stiff = get("walls/stiffness", nw, 2);
+    for (std::size_t w = 0; w < nw; ++w) {
+      Wall& W = sc.walls[w];
+      const double* g = &geo[17 * w];
+      if (g[0] != static_cast<double>(static_cast<int>(W.kind)) || g[1] != static_cast<double>(static_cast<int>(W.role)))
+        throwValue(file, "walls[" + std::to_string(w) + "]", W.name,
+                   "the checkpoint's wall kind/role differs from the scene being restored (different inputs?)");
+      for (int c = 0; c < 3; ++c) { W.point[c] = g[2 + c]; W.normal[c] = g[5 + c]; W.axisU[c] = g[8 + c]; }
+      W.radius = g[11]; W.halfU = g[12]; W.halfV = g[13]; W.axialMin = g[14]; W.axialMax = g[15]; W.friction = g[16];
+      const double* m = &mot[4 * w];
+      for (int c = 0; c < 3; ++c) W.velocity[c] = m[c];
+      W.radialVelocity = m[3];
+      const double* sv = &servo[6 * w];
+      W.servo.enabled = sv[0] != 0; W.servo.targetStress = sv[1]; W.servo.area = sv[2]; W.servo.gain = sv[3];
+      W.servo.alpha = sv[4]; W.servo.maxVelocity = sv[5];
+      W.kn = stiff[2 * w]; W.ks = stiff[2 * w + 1];
+    }
+
+    NeighborList& N = sim.mNeighbors;
+    const auto& row = sized("neighbors/row");
+    if (row.size() != n + 1 && !row.empty())
+      throwFormat(file, "/neighbors/row", fmt::format("{} values", row.size()), "pair list rows do not match the particles",
+                  fmt::format("{} values", n + 1));
+    const auto& partner = sized("neighbors/partner");
+    ints(N.mRow, "neighbors/row", row.size(), 0, static_cast<double>(partner.size()));
+    ints(N.mJ, "neighbors/partner", partner.size(), 0, pmax);
+    hist(N.mHist, "neighbors/history");
+    if (N.mHist.size() != N.mJ.size() || (!N.mRow.empty() && N.mRow.back() != static_cast<std::int64_t>(N.mJ.size())))
+      throwFormat(file, "/neighbors", fmt::format("{} pairs", N.mJ.size()), "inconsistent pair list / history");
+    const auto& wrow = sized("neighbors/wall_row");
+    const auto& wp = sized("neighbors/wall_particle");
+    ints(N.mWallRow, "neighbors/wall_row", wrow.size(), 0, static_cast<double>(wp.size()));
+    ints(N.mWallP, "neighbors/wall_particle", wp.size(), 0, pmax);
+    hist(N.mWallHist, "neighbors/wall_history");
+    if (N.mWallHist.size() != N.mWallP.size() || (!N.mWallRow.empty() && N.mWallRow.size() != nw + 1))
+      throwFormat(file, "/neighbors", fmt::format("{} wall candidates", N.mWallP.size()), "inconsistent wall lists");
+    N.mX0 = sized("neighbors/x0");
+    N.mY0 = sized("neighbors/y0");
+    N.mZ0 = sized("neighbors/z0");
+    {
+      const auto& wp0 = sized("neighbors/wall_point0");
+      if (wp0.size() % 3) throwFormat(file, "/neighbors/wall_point0", fmt::format("{} values", wp0.size()), "not a multiple of 3");
+      N.mWallPoint0.resize(wp0.size() / 3);
+      for (std::size_t w = 0; w < N.mWallPoint0.size(); ++w) N.mWallPoint0[w] = Vec3(wp0[3 * w], wp0[3 * w + 1], wp0[3 * w + 2]);
+    }
+    N.mWallRadius0 = sized("neighbors/wall_radius0");
+    {
+      const auto& meta = get("neighbors/meta", 2);
+      N.mBuilds = static_cast<std::size_t>(asInt("neighbors/meta", meta[0], 0, kMaxExactInt));
+      N.mSkin = meta[1];
+    }
+    // the previous-build buffers are scratch for the next build (it swaps them in); start them empty
+    N.mRowOld.clear(); N.mJOld.clear(); N.mHistOld.clear();
+    N.mWallRowOld.clear(); N.mWallPOld.clear(); N.mWallHistOld.clear();
+
+    {
+      const auto& wf = get("engine/wall_forces", nw, 6);
+      sim.mWallForces.assign(nw, WallForce{});
+      for (std::size_t w = 0; w < nw; ++w) {
+        const double* d = &wf[6 * w];
+        WallForce& f = sim.mWallForces[w];
+        f.force = Vec3(d[0], d[1], d[2]);
+        f.normalForce = d[3];
+        f.contacts = static_cast<Index>(asInt("engine/wall_forces", d[4], 0, kMaxExactInt));
+        f.stiffnessSum = d[5];
+      }
+    }
+    {
+      const auto& br = sized("engine/bond_breaks");
+      if (br.size() % 12) throwFormat(file, "/engine/bond_breaks", fmt::format("{} values", br.size()), "not a multiple of 12");
+      const std::size_t ne = br.size() / 12;
+      sim.mBreaks.resize(ne);
+      for (std::size_t k = 0; k < ne; ++k) {
+        const double* d = &br[12 * k];
+        BondBreakEvent& e = sim.mBreaks[k];
+        e.time = d[0];
+        e.step = static_cast<Index>(asInt("engine/bond_breaks", d[1], 0, kMaxExactInt));
+        e.bond = static_cast<Index>(asInt("engine/bond_breaks", d[2], 0, static_cast<double>(nb)));
+        e.i = static_cast<Index>(asInt("engine/bond_breaks", d[3], 0, pmax));
+        e.j = static_cast<Index>(asInt("engine/bond_breaks", d[4], 0, pmax));
+        e.agglomerate = static_cast<std::int32_t>(asInt("engine/bond_breaks", d[5], -2147483648.0, 2147483647.0));
+        e.mode = static_cast<BreakMode>(static_cast<int>(asInt("engine/bond_breaks", d[6], 0, 1)));
+        e.position = Vec3(d[7], d[8], d[9]);
+        e.sigmaMax = d[10];
+        e.tauMax = d[11];
+      }
+    }
+    const auto& sc8 = get("engine/scalars", 8);
+    sim.mTime = sc8[0];
+    sim.mDt = sc8[1];
+    sim.mDampingWork = sc8[2];
+    sim.mKineticRef = sc8[3];
+    sim.mStep = static_cast<Index>(asInt("engine/scalars", sc8[4], 0, kMaxExactInt));
+    sim.mContactCount = static_cast<Index>(asInt("engine/scalars", sc8[5], 0, kMaxExactInt));
+    sim.mPairContacts = static_cast<Index>(asInt("engine/scalars", sc8[6], 0, kMaxExactInt));
+    sim.mOptions.skin = sc8[7];
+    for (std::size_t k = 0; k < sim.mStages.size(); ++k) sim.mStages[k]->restoreState(sized(stageDataset(k, sim.mStages[k]->name())));
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+
+std::string hashScene(const Scene& scene) {
+  Snapshot s;
+  addSceneArrays(s, scene);
+  StateHasher h;
+  for (const auto& a : s) h.add(a.name).add(a.v);
+  for (const auto& w : scene.walls) h.add(w.name);
+  return h.hex();
+}
+
+std::string hashState(const Simulation& sim) {
+  StateHasher h;
+  for (const auto& a : CheckpointAccess::capture(sim)) h.add(a.name).add(a.v);
+  return h.hex();
+}
+
+std::string compareState(const Simulation& a, const Simulation& b) {
+  Snapshot sa = CheckpointAccess::capture(a), sb = CheckpointAccess::capture(b);
+  for (std::size_t k = 0; k < sa.size() && k < sb.size(); ++k) {
+    const Array& x = sa[k];
+    const Array& y = sb[k];
+    if (x.v.size() != y.v.size()) return fmt::format("{}: {} vs {} values", x.name, x.v.size(), y.v.size());
+    for (std::size_t i = 0; i < x.v.size(); ++i)
+      if (std::memcmp(&x.v[i], &y.v[i], sizeof(double)) != 0)
+        return fmt::format("{}[{}]: {:.17g} vs {:.17g}", x.name, i, x.v[i], y.v[i]);
+  }
+  return {};
+}
+
+namespace {
+
+/// fsync a file or folder (best effort: durability against power loss, not needed after a process kill).
+void syncPath(const std::string& p, bool directory) {
+  const int fd = ::open(p.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+std::string blockGroup(const std::string& name) { return "/blocks/" + name; }
+
+}  // namespace
+
+void writeCheckpoint(const std::string& path, const Simulation& sim, const std::map<std::string, std::string>& inputs,
+                     const std::map<std::string, StateBlock>& blocks) {
+  if (!sim.initialized()) throw Error(ErrorKind::Internal, "writeCheckpoint: the simulation is not initialized");
+  for (const auto& [k, v] : inputs) requireKey(k);
+  for (const auto& [k, v] : blocks) requireKey(k);
+  const Snapshot snap = CheckpointAccess::capture(sim);
+  // Written as "<path>.new" through H5File (its own temporary + rename), synced, then renamed onto
+  // <path>: a complete file is on disk before the old checkpoint is replaced.
+  const std::string staged = path + ".new";
+  {
+    io::H5File f(staged, io::H5File::Mode::Create);
+    f.setCompression(0);
+    f.writeProvenance();
+    f.setAttribute("/", "format", std::string(kCheckpointFormat));
+    f.setAttribute("/", "step", static_cast<double>(sim.stepCount()));
+    f.setAttribute("/", "time", sim.time());
+    f.setAttribute("/", "timestep", sim.timestep());
+    f.setAttribute("/", "threads", static_cast<double>(sim.options().threads));
+    f.setAttribute("/", "particles", static_cast<double>(sim.scene().particles.size()));
+    f.setAttribute("/", "bonds", static_cast<double>(sim.scene().bonds.size()));
+    f.setAttribute("/", "walls", static_cast<double>(sim.scene().walls.size()));
+    f.setAttribute("/", "contact_law", std::string(sim.contactLaw().name()));
+    f.setAttribute("/", "bond_law", std::string(sim.bondLaw().name()));
+    std::string names;
+    for (const auto& w : sim.scene().walls) names += (names.empty() ? "" : ",") + w.name;
+    f.setAttribute("/", "wall_names", names);
+    f.createGroup("/inputs");
+    f.setAttribute("/inputs", kKeysAttr, joinKeys(inputs));
+    for (const auto& [k, v] : inputs) f.setAttribute("/inputs", k, v);
+    for (const auto& a : snap) f.writeArray("/" + a.name, a.v, a.shape.empty() ? std::vector<std::size_t>{} : a.shape);
+    f.createGroup("/blocks");
+    for (const auto& [name, b] : blocks) {
+      const std::string g = blockGroup(name);
+      f.createGroup(g);
+      f.createGroup(g + "/reals");
+      for (const auto& [k, v] : b.allReals()) f.writeArray(g + "/reals/" + k, v, {});
+      f.createGroup(g + "/texts");
+      f.setAttribute(g + "/texts", kKeysAttr, joinKeys(b.allTexts()));
+      for (const auto& [k, v] : b.allTexts()) f.setAttribute(g + "/texts", k, v);
+      f.createGroup(g + "/tables");
+      for (const auto& [k, t] : b.allTables()) f.writeTable(g + "/tables/" + k, t);
+    }
+    f.commit();
+  }
+  syncPath(staged, false);
+  std::error_code ec;
+  fs::rename(staged, path, ec);
+  if (ec) throwIo(path, "cannot rename the new checkpoint into place: " + ec.message());
+  const fs::path parent = fs::path(path).parent_path();
+  syncPath(parent.empty() ? std::string(".") : parent.string(), true);
+}
+
+CheckpointInfo readCheckpointInfo(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throwIo(path, "no checkpoint to resume from (run without --resume, or check --out)");
+  io::H5File f(path, io::H5File::Mode::Read);
+  CheckpointInfo info;
+  info.path = path;
+  if (!f.hasAttribute("/", "format")) throwFormat(path, "format", {}, "not a grainlab checkpoint", kCheckpointFormat);
+  info.format = f.stringAttribute("/", "format");
+  if (info.format != kCheckpointFormat) throwFormat(path, "format", info.format, "unknown checkpoint format", kCheckpointFormat);
+  info.step = static_cast<Index>(f.numberAttribute("/", "step"));
+  info.time = f.numberAttribute("/", "time");
+  info.timestep = f.numberAttribute("/", "timestep");
+  info.threads = static_cast<int>(f.numberAttribute("/", "threads"));
+  info.particles = static_cast<std::size_t>(f.numberAttribute("/", "particles"));
+  info.bonds = static_cast<std::size_t>(f.numberAttribute("/", "bonds"));
+  info.walls = static_cast<std::size_t>(f.numberAttribute("/", "walls"));
+  // attribute names are not listable through H5File: the writer lists them in the "__keys" attribute
+  if (f.exists("/inputs") && f.hasAttribute("/inputs", kKeysAttr))
+    for (const auto& k : splitKeys(f.stringAttribute("/inputs", kKeysAttr))) info.inputs[k] = f.stringAttribute("/inputs", k);
+  if (f.exists("/blocks")) info.blocks = f.list("/blocks");
+  return info;
+}
+
+void requireMatchingInputs(const CheckpointInfo& info, const std::map<std::string, std::string>& inputs) {
+  for (const auto& [k, v] : inputs) {
+    auto it = info.inputs.find(k);
+    if (it == info.inputs.end())
+      throwValue(info.path, "inputs." + k, {}, "the checkpoint does not record this input (written by another program?)",
+                 "a checkpoint written by the same command");
+    if (it->second != v)
+      throwValue(info.path, "inputs." + k, it->second,
+                 "the checkpoint was written for different inputs (" + k + " hash " + it->second + ", now " + v +
+                     "); resume only with the same bundle, model and options, or start afresh without --resume",
+                 v);
+  }
+}
+
+std::map<std::string, StateBlock> restoreCheckpoint(const std::string& path, Simulation& sim) {
+  const CheckpointInfo info = readCheckpointInfo(path);
+  const Scene& sc = sim.scene();
+  auto same = [&](const char* what, std::size_t have, std::size_t want) {
+    if (have != want)
+      throwValue(path, what, std::to_string(want),
+                 fmt::format("the checkpoint holds {} {} but the simulation being restored has {} (different inputs?)", want,
+                             what, have),
+                 std::to_string(have));
+  };
+  same("particles", sc.particles.size(), info.particles);
+  same("bonds", sc.bonds.size(), info.bonds);
+  same("walls", sc.walls.size(), info.walls);
+  if (info.threads != sim.options().threads)
+    throwValue(path, "threads", std::to_string(info.threads),
+               fmt::format("the checkpoint was written with {} threads, this run uses {}: bitwise continuation needs the "
+                           "same thread count",
+                           info.threads, sim.options().threads),
+               std::to_string(sim.options().threads));
+  io::H5File f(path, io::H5File::Mode::Read);
+  {
+    std::string names;
+    for (const auto& w : sc.walls) names += (names.empty() ? "" : ",") + w.name;
+    const std::string stored = f.hasAttribute("/", "wall_names") ? f.stringAttribute("/", "wall_names") : "";
+    if (stored != names) throwValue(path, "wall_names", stored, "the checkpoint's walls differ from the scene's", names);
+    const std::string law = f.hasAttribute("/", "contact_law") ? f.stringAttribute("/", "contact_law") : "";
+    if (law != sim.contactLaw().name()) throwValue(path, "contact_law", law, "a different contact law", sim.contactLaw().name());
+  }
+  if (!sim.initialized()) sim.initialize();
+  // read every dataset the writer produced (names from a capture of this simulation)
+  Snapshot snap = CheckpointAccess::capture(sim);
+  for (auto& a : snap) {
+    if (!f.exists("/" + a.name)) throwFormat(path, "/" + a.name, {}, "missing dataset in checkpoint");
+    a.v = f.readArray("/" + a.name);
+  }
+  CheckpointAccess::apply(snap, sim, path);
+  std::map<std::string, StateBlock> blocks;
+  if (f.exists("/blocks"))
+    for (const auto& name : f.list("/blocks")) {
+      StateBlock b;
+      const std::string g = blockGroup(name);
+      b.source = path + " " + g;
+      if (f.exists(g + "/reals"))
+        for (const auto& k : f.list(g + "/reals")) b.setReals(k, f.readArray(g + "/reals/" + k));
+      if (f.exists(g + "/texts") && f.hasAttribute(g + "/texts", kKeysAttr))
+        for (const auto& k : splitKeys(f.stringAttribute(g + "/texts", kKeysAttr)))
+          b.setText(k, f.stringAttribute(g + "/texts", k));
+      if (f.exists(g + "/tables"))
+        for (const auto& k : f.list(g + "/tables")) b.setTable(k, f.readTable(g + "/tables/" + k));
+      blocks.emplace(name, std::move(b));
+    }
+  return blocks;
+}
+
+}  // namespace grainlab::dem
