@@ -239,6 +239,9 @@ class FrameWriter {
     // particles
     std::vector<Vec3> pos(p.size()), vel(p.size()), disp(p.size()), rot(p.size());
     std::vector<int> grain(p.size()), fractured(p.size());
+    // Love–Weber stress of the particle's grain (an agglomerate's sub-spheres share their grain's):
+    // mean stress, axial component and von Mises equivalent, compression positive (Pa)
+    std::vector<double> sMean(p.size(), 0.0), sZz(p.size(), 0.0), sVm(p.size(), 0.0);
     for (std::size_t k = 0; k < p.size(); ++k) {
       pos[k] = p.position(k);
       vel[k] = p.velocity(k);
@@ -254,12 +257,22 @@ class FrameWriter {
       const std::int32_t g = mSpec.grainOfParticleId[pid];
       grain[k] = static_cast<int>(mSpec.grainIds[g]);
       fractured[k] = gs.fractured.empty() ? 0 : gs.fractured[g];
+      if (static_cast<std::size_t>(g) < gs.stress.size()) {
+        const Mat3& S = gs.stress[g];
+        const double m = S.trace() / 3.0;
+        const Mat3 dev = S - m * Mat3::Identity();
+        sMean[k] = m;
+        sZz[k] = S(2, 2);
+        sVm[k] = std::sqrt(1.5 * dev.cwiseProduct(dev).sum());
+      }
     }
     const std::string pf = "vtk/particles_" + tag + ".vtu";
     io::writeParticlesVtu(mDir + "/" + pf, pos, p.radius,
                           {io::DataArray::vectors("velocity", vel, "m/s"), io::DataArray::vectors("displacement", disp, "m"),
                            io::DataArray::vectors("rotation", rot, "rad"), io::DataArray::ints("agglomerate_id", grain),
-                           io::DataArray::ints("fractured", fractured), membraneFlags(p)},
+                           io::DataArray::ints("fractured", fractured), io::DataArray::scalars("stress_mean", sMean, "Pa"),
+                           io::DataArray::scalars("stress_zz", sZz, "Pa"), io::DataArray::scalars("stress_von_mises", sVm, "Pa"),
+                           membraneFlags(p)},
                           fd);
     mParticles.add(sim.time(), mDir + "/" + pf);
     if (mMembrane) writeMembrane(sim, tag, fd);

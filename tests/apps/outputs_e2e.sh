@@ -71,6 +71,51 @@ TOML
 g simulate --from-experiment "$out/bundle" --model "$out/bundle/model.toml" --out "$out/sim" --vtk-frames 4 --threads 1
 stamp simulate
 
+# ---- simulate: a small triaxial in a flexible membrane (membrane.pvd surface series, membrane flag)
+mkdir -p "$out/tri"
+python3 - "$out/tri" <<'PY'
+import json, math, random, sys
+d_out = sys.argv[1]
+random.seed(11)
+R, rmax = 1.8e-3, 0.3e-3
+d = 2 * rmax; dz = d * math.sqrt(2 / 3)
+rows, ztop = [], 0.0
+for layer in range(4):
+    z = rmax + layer * dz
+    sx, sy = (0.5 * d, 0.5 * d / math.sqrt(3)) if layer % 2 else (0.0, 0.0)
+    for i in range(-6, 7):
+        for j in range(-6, 7):
+            x = i * d + 0.5 * j * d + sx; y = 0.5 * math.sqrt(3) * j * d + sy
+            if math.hypot(x, y) + rmax > R: continue
+            rows.append((len(rows), x, y, z, rmax * random.uniform(0.9, 1.0))); ztop = max(ztop, z + rmax)
+open(f"{d_out}/scan_000.csv", "w").write("id,x,y,z,radius\n" + "".join(f"{i},{x:.9g},{y:.9g},{z:.9g},{r:.9g}\n" for i, x, y, z, r in rows))
+open(f"{d_out}/load.csv", "w").write("axial_strain\n" + "".join(f"{0.005 * k:.4f}\n" for k in range(1, 5)))
+json.dump({"format": "grainlab-experiment/1", "test": "triaxial",
+           "description": "outputs fixture: triaxial in a flexible membrane",
+           "specimen": {"shape": "cylinder", "radius": R, "height": ztop, "bottom_z": 0.0,
+                        "confining_stress": 2.0e4, "lateral_boundary": "flexible_membrane"},
+           "grain_material": {"density": 2650.0},
+           "loading": {"moving_platen": "both", "axial_strain_rate": 10.0},
+           "curves": "load.csv", "scans": [{"file": "scan_000.csv", "axial_strain": 0.0}]},
+          open(f"{d_out}/experiment.json", "w"), indent=1)
+PY
+cat > "$out/tri/model.toml" <<'TOML'
+format = "grainlab-model/1"
+[contact]
+normal_stiffness = 1.0e5
+friction = 0.5
+[time]
+density_scaling = 100.0
+[membrane]
+sphere_radius = 0.12e-3
+bond_kn = 100.0
+bond_ks = 100.0
+grain_kn = 1.0e4
+grain_ks = 4.0e3
+TOML
+g simulate --from-experiment "$out/tri" --model "$out/tri/model.toml" --out "$out/membrane" --vtk-frames 3 --threads 1
+stamp membrane
+
 # ---- weibull from strengths (exact Weibull quantiles: sigma0 = 20 MPa, m = 3)
 python3 - "$out/weibull_in/strengths.csv" <<'PY'
 import math, sys
