@@ -150,3 +150,21 @@ TEST(Model, BadInputs) {
   EXPECT_THROW(m.get("contact.nothing"), Error);
   EXPECT_THROW(m.enableEffect("magnetism"), Error);
 }
+
+// fuzz/fuzz_model_toml found that toml++ 3.x reaches TOML_UNREACHABLE for U+FCD6..U+FEFE outside
+// strings ("f\uFEBF B"): parseModel refuses them first with a Format error naming line and column.
+TEST(Model, RefusesCodePointsThatBreakTheTomlLibrary) {
+  for (const char* text : {"f\xEF\xBA\xBF" "B", "format = \"grainlab-model/1\"\n[contact]\n x\xEF\xB3\x96 = 1\n",
+                           "[effects.wall_friction]\n88\xC8\xBF" "88enabled = true\n", "# caf\xC3\xA9\n"}) {
+    try {
+      grainlab::dem::parseModel(text, "fuzz.toml");
+      FAIL() << "accepted";
+    } catch (const grainlab::Error& e) {
+      EXPECT_EQ(e.kind(), grainlab::ErrorKind::Format);
+      EXPECT_NE(std::string(e.what()).find("fuzz.toml"), std::string::npos);
+      EXPECT_NE(std::string(e.what()).find("U+"), std::string::npos) << e.what();
+    }
+  }
+  // outside the range the text goes to toml++ as before (U+FEFF in a comment is fine)
+  EXPECT_NO_THROW(grainlab::dem::parseModel("format = \"grainlab-model/1\"\n# \xEF\xBB\xBF\n", "ok.toml"));
+}
