@@ -213,7 +213,6 @@ std::vector<Recording> Master::runBatch(const std::string& simulatorName, const 
   std::vector<Recording> out(states.size());
   std::deque<std::size_t> queue;
   for (std::size_t i = 0; i < states.size(); ++i) queue.push_back(i);
-  std::vector<long> running(static_cast<std::size_t>(mWorkers) + 1, -1);  // job index per worker rank
   std::size_t pending = 0;
   auto dispatch = [&](int w) {
     const std::size_t i = queue.front();
@@ -223,7 +222,6 @@ std::vector<Recording> Master::runBatch(const std::string& simulatorName, const 
     j["state"] = packState(simulatorName, states[i]);
     auto bytes = Json::to_msgpack(j);
     send(w, kJob, std::string(bytes.begin(), bytes.end()));
-    running[static_cast<std::size_t>(w)] = static_cast<long>(i);
     ++pending;
   };
   for (int w = 1; w <= mWorkers && !queue.empty(); ++w) dispatch(w);
@@ -240,7 +238,6 @@ std::vector<Recording> Master::runBatch(const std::string& simulatorName, const 
       firstError = r.at("error").get<std::string>();
       firstKind = r.at("kind").get<int>();
     }
-    running[static_cast<std::size_t>(m.source)] = -1;
     if (!queue.empty() && firstError.empty()) dispatch(m.source);
   }
   if (!firstError.empty()) throw Error(static_cast<ErrorKind>(firstKind), firstError);
