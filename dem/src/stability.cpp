@@ -195,6 +195,45 @@ void StabilityMonitor::begin(const Simulation& sim) {
   mStarted = true;
 }
 
+std::vector<double> StabilityMonitor::saveState() const {
+  // layout: started, initial, wall work, gravity released, gravity at start, previous KE, counter,
+  // wall count W, then W × (vx, vy, vz, radial velocity)
+  std::vector<double> s{mStarted ? 1.0 : 0.0, mInitial,  mWallWork, mGravityReleased, mGravity0, mPreviousKinetic,
+                        static_cast<double>(mGrowing), static_cast<double>(mWallVelocity.size())};
+  for (std::size_t w = 0; w < mWallVelocity.size(); ++w) {
+    s.push_back(mWallVelocity[w].x());
+    s.push_back(mWallVelocity[w].y());
+    s.push_back(mWallVelocity[w].z());
+    s.push_back(w < mWallRadialVelocity.size() ? mWallRadialVelocity[w] : 0.0);
+  }
+  return s;
+}
+
+void StabilityMonitor::restoreState(const std::vector<double>& s) {
+  if (s.empty()) return;  // a checkpoint written before the monitor kept state: keep the fresh reference
+  const auto bad = [&](const std::string& why) {
+    throwFormat("checkpoint", "stages/stability", fmt::format("{} values", s.size()), "does not fit the stability monitor state", why);
+  };
+  if (s.size() < 8) bad("at least 8 values (stability monitor state)");
+  const double nw = s[7];
+  if (!(nw >= 0) || nw != std::floor(nw) || s.size() != 8 + 4 * static_cast<std::size_t>(nw))
+    bad("8 + 4 x wall count values (stability monitor state)");
+  mStarted = s[0] != 0;
+  mInitial = s[1];
+  mWallWork = s[2];
+  mGravityReleased = s[3];
+  mGravity0 = s[4];
+  mPreviousKinetic = s[5];
+  mGrowing = static_cast<int>(s[6]);
+  const auto n = static_cast<std::size_t>(nw);
+  mWallVelocity.assign(n, Vec3::Zero());
+  mWallRadialVelocity.assign(n, 0.0);
+  for (std::size_t w = 0; w < n; ++w) {
+    mWallVelocity[w] = Vec3(s[8 + 4 * w], s[9 + 4 * w], s[10 + 4 * w]);
+    mWallRadialVelocity[w] = s[11 + 4 * w];
+  }
+}
+
 void StabilityMonitor::run(Simulation& sim) {
   if (!mStarted) {
     begin(sim);

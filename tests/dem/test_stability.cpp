@@ -6,6 +6,7 @@
 #include <random>
 
 #include "dem_test_util.h"
+#include "grainlab/dem/checkpoint.h"
 #include "grainlab/dem/stability.h"
 
 using namespace demtest;
@@ -157,4 +158,46 @@ TEST(Stability, StableCompressionIsNotFlagged) {
   const auto e = sim.energy();
   EXPECT_LE(e.kineticTranslational + e.kineticRotational, m.suppliedEnergyBound());
   EXPECT_GT(m.wallWork(), 0.0);
+}
+
+TEST(Stability, MonitorStateSurvivesCheckpointRestart) {
+  // the monitor's bound (reference energy + wall work so far) must continue across a restart: a run
+  // resumed from a mid-run checkpoint ends with the same bits of wall work as the uninterrupted run
+  const double r = 1e-3;
+  auto build = [&](StabilityMonitor*& mon) {
+    Scene s = lattice(r, 0.02);
+    s.walls[1].velocity = Vec3(0, 0, -0.01);
+    SimulationOptions o;
+    o.localDamping = 0.3;
+    auto sim = std::make_unique<Simulation>(std::move(s), linearLaw(1e4, 4e3, 0.3), o);
+    sim->initialize();
+    StabilityLimits lim;
+    lim.interval = 10;
+    mon = &installStabilityMonitor(*sim, lim);
+    return sim;
+  };
+  StabilityMonitor* ma = nullptr;
+  auto a = build(ma);
+  a->run(2000);
+  StabilityMonitor* mb = nullptr;
+  auto b = build(mb);
+  b->run(1000);
+  const std::string path = ::testing::TempDir() + "stability_monitor_ckpt.h5";
+  writeCheckpoint(path, *b, {});
+  StabilityMonitor* mc = nullptr;
+  auto c = build(mc);
+  restoreCheckpoint(path, *c);
+  EXPECT_EQ(mc->wallWork(), mb->wallWork());
+  EXPECT_EQ(mc->suppliedEnergyBound(), mb->suppliedEnergyBound());
+  c->run(1000);
+  EXPECT_GT(ma->wallWork(), 0.0);
+  EXPECT_EQ(mc->wallWork(), ma->wallWork());
+  EXPECT_EQ(mc->suppliedEnergyBound(), ma->suppliedEnergyBound());
+  EXPECT_EQ(compareState(*a, *c), "");
+  std::remove(path.c_str());
+  // a state vector that does not fit (wrong wall count) is a Format error, not a silent mix-up
+  std::vector<double> st = ma->saveState();
+  st.pop_back();
+  Error e = expectThrow([&] { mc->restoreState(st); });
+  EXPECT_EQ(e.kind(), ErrorKind::Format);
 }

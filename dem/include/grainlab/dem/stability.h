@@ -75,6 +75,12 @@ class StabilityMonitor : public Stage {
   /// Takes the reference energy now (installStabilityMonitor calls it on an initialized simulation;
   /// otherwise the first run, after the first step, does).
   void begin(const Simulation& sim);
+  /// Checkpoint / restart: the reference energy, the accumulated wall work and gravity release, the
+  /// blow-up counter and the wall velocities of the previous step, as exact doubles, so that a resumed
+  /// run applies the same bound at the same steps as the uninterrupted one.
+  std::vector<double> saveState() const override;
+  /// Takes back saveState's vector (a Format error when its length does not fit the wall count).
+  void restoreState(const std::vector<double>& state) override;
 
  private:
   StabilityLimits mLimits;
