@@ -5,6 +5,7 @@
 #include <exception>
 #include <fmt/format.h>
 #include <new>
+#include <regex>
 #include <cstdlib>
 #include <unistd.h>
 
@@ -50,6 +51,13 @@ int main(int argc, char** argv) {
   });
   app.add_option("--max-memory", g.maxMemoryGiB, "refuse inputs needing more memory than this (GiB)")
       ->check(CLI::PositiveNumber);
+
+  // CLI11's PositiveNumber / NonNegativeNumber validators print their upper bound, DBL_MAX, as a
+  // 309-digit number: say "a number >= X" instead, so every usage error stays one readable line
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    static const std::regex unbounded(R"(Value (\S+) not in range (\S+) to [0-9]{30,}(\.[0-9]*)?)");
+    return std::regex_replace(CLI::FailureMessage::simple(a, e), unbounded, "value $1 is out of range: expected a number >= $2");
+  });
 
   cli::registerDemo(app);
   cli::registerIo(app);

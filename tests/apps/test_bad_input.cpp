@@ -664,6 +664,16 @@ TEST(BadInput, NegativeTimestepIsAUsageError) {
   expectUsage(c, simulate(c, b, "--timestep=-1e-3"), "--timestep");
 }
 
+TEST(BadInput, NegativeThreadsNamesTheBoundReadably) {
+  // CLI11's NonNegativeNumber would print DBL_MAX as a 309-digit upper bound; main rewrites it
+  CaseDir c("threads_neg");
+  const std::string b = bundle(c);
+  expectUsage(c, simulate(c, b, "--threads=-1"), "--threads");
+  const auto r = runGrainlab("--quiet " + simulate(c, b, "--threads=-1"));
+  EXPECT_NE(r.output.find("expected a number >= 0"), std::string::npos) << r.output;
+  EXPECT_LT(r.output.size(), 200u) << r.output;
+}
+
 TEST(BadInput, StrainRateTooFastForTheTimestep) {
   CaseDir c("rate_fast");
   const std::string b = bundle(c, R"("axial_strain_rate": 10.0)", R"("axial_strain_rate": 1e9)");
