@@ -44,6 +44,8 @@ class ProgressSimulator : public grainlab::diagnose::Simulator {
   }
   std::set<std::string> predicts() const override { return mInner->predicts(); }
   std::set<std::string> supportsEffects() const override { return mInner->supportsEffects(); }
+  std::set<std::string> faithfulEffects() const override { return mInner->faithfulEffects(); }
+  bool expensive() const override { return mInner->expensive(); }
   std::map<std::string, ParamRange> baselineParameters() const override { return mInner->baselineParameters(); }
 
  private:
@@ -69,7 +71,9 @@ void registerDiagnose(CLI::App& app) {
       "Compare a recording (grainlab-experiment/1 folder) with a model: calibrate the model, locate where they disagree "
       "(observable, strain range, region), rank the candidate missing physics by the misfit each would remove, add and fit "
       "the best jointly, keep it only if it earns it (ΔBIC > threshold and a held-out improvement). Writes "
-      "OUT_DIR/diagnosis.json (grainlab-diagnosis/1), OUT_DIR/report.html and OUT_DIR/plots/*.png");
+      "OUT_DIR/diagnosis.json (grainlab-diagnosis/1), OUT_DIR/report.html and OUT_DIR/plots/*.png. The simulations are "
+      "independent: they run in parallel on --threads threads, and under `mpirun -np P grainlab diagnose ...` they are "
+      "distributed over the P ranks (rank 0 diagnoses and writes the outputs, ranks 1..P-1 run its simulations).");
   auto o = std::make_shared<DiagnoseCli>();
   cmd->add_option("EXPERIMENT_DIR", o->experiment, "recording folder (experiment.json, load.csv, scan_NNN.csv)")->required();
   cmd->add_option("--model", o->model, "the user's model (grainlab-model/1 TOML); default: grainlab's baseline");

@@ -11,6 +11,7 @@
 #include "grainlab/fusion/fusion_io.h"
 #include "grainlab/fusion/matching.h"
 #include "grainlab/fusion/synthetic_case.h"
+#include "grainlab/fusion/synthetic_chain.h"
 
 namespace grainlab::cli {
 namespace {
@@ -110,6 +111,35 @@ void runSynth(const SynthArgs& a) {
                 c.grains.size(), c.contacts.size(), c.steps, c.imbalanceRatio, a.outDir.c_str());
 }
 
+struct ChainArgs {
+  std::string outDir;
+  OedometerCaseOptions dem;
+  double strain = 2e-2;
+  ChainOptions o;
+};
+
+void runChain(const ChainArgs& a) {
+  OedometerCaseOptions d = a.dem;
+  d.axialStrains = {a.strain};
+  const OedometerCase oc = makeOedometerCase(d);
+  const OedometerState& st = oc.states.back();
+  const ChainResult r = runSyntheticChain(st, oc.boxMin, oc.boxMax, a.o);
+  std::filesystem::create_directories(a.outDir);
+  writeForceGrainsCsv(a.outDir + "/grains.csv", r.grains);
+  writeContactsCsv(a.outDir + "/contacts.csv", r.contacts);
+  if (!r.loads.empty()) writeLoadsCsv(a.outDir + "/loads.csv", r.loads);
+  const std::string report = writeChainReport(a.outDir, r, "grainlab fusion chain: CT + 3DXRD -> contact forces vs DEM truth");
+  if (!globals().quiet) {
+    std::printf("DEM: %zu grains, %zu contacts, axial strain %.3g, axial stress %.3g MPa\n", st.truth.grains.size(),
+                st.truth.contacts.size(), st.axialStrain, st.axialStress / 1e6);
+    std::printf("CT: %d labels, %d contacts found of %d, %d false; XRD: %d grains, strain error RMS %.2e; matched %zu (%d correct)\n",
+                r.ctGrains, r.contactsFound, r.contactsTrue, r.contactsFalse, r.xrdGrains, r.strainErrorRms,
+                r.match.pairs.size(), r.matchedCorrect);
+    std::printf("forces: median |f| rel err %.3f, median direction err %.2f deg, top-10%% overlap %.2f\nreport: %s\n",
+                r.medianRelativeError, r.medianDirectionErrorDeg, r.strongChainOverlap, report.c_str());
+  }
+}
+
 }  // namespace
 
 void registerFusion(CLI::App& app) {
@@ -150,7 +180,9 @@ void registerFusion(CLI::App& app) {
   f->add_option("--vtp", fa->vtp, "output force network (.vtp polydata lines)");
   f->add_option("--friction", fa->o.friction, "Coulomb friction coefficient of the cones")->check(CLI::NonNegativeNumber);
   f->add_flag("!--no-cone", fa->o.cone, "unconstrained least squares (no Coulomb cones)");
-  f->add_option("--balance-sigma", fa->o.balanceSigma, "force-balance uncertainty (N; 0 = 1e-3 x typical force)");
+  f->add_flag("!--soft-balance", fa->o.exactBalance,
+              "force and moment balance as weighted rows (--balance-sigma) instead of exact constraints");
+  f->add_option("--balance-sigma", fa->o.balanceSigma, "force-balance uncertainty with --soft-balance (N; 0 = 1e-3 x typical force)");
   f->add_option("--prior", fa->o.priorRelativeSigma, "weak prior sigma of each force component / typical force (0 = none)");
   f->add_option("--bootstrap", fa->o.bootstrap, "parametric bootstrap samples for uncertainty")->check(CLI::Range(0, 100000));
   f->add_option("--max-iterations", fa->o.maxIterations, "ADMM iteration limit")->check(CLI::Range(1, 10000000));
@@ -170,6 +202,22 @@ void registerFusion(CLI::App& app) {
     sa->o.ny = sa->o.nz = sa->o.nx;
     runSynth(*sa);
   });
+
+  auto ca = std::make_shared<ChainArgs>();
+  CLI::App* ch = fuse->add_subcommand(
+      "chain",
+      "The whole chain on one synthetic specimen: a DEM oedometer (random polydisperse spheres, Hertz-Mindlin, relaxed) "
+      "-> CT volume -> segmentation -> grains + contacts; simulated 3DXRD of the DEM grain stresses -> fitted strains "
+      "-> stresses; match; infer contact forces; compare with the DEM forces in DIR/report.html (PNG plots, forces.csv, "
+      "VTP networks, and the force problem as grains.csv/contacts.csv/loads.csv)");
+  ch->add_option("--out", ca->outDir, "output directory")->required();
+  ch->add_option("--grains", ca->dem.grains, "spheres of the DEM packing")->check(CLI::Range(10, 2000));
+  ch->add_option("--strain", ca->strain, "oedometric axial strain of the imaged state")->check(CLI::Range(0.0, 0.05));
+  ch->add_option("--seed", ca->dem.seed, "packing seed");
+  ch->add_option("--sigma-pixel", ca->o.sigmaPixel, "3DXRD spot position noise (pixels; 0.7 ~ 1e-4 strain)")->check(CLI::NonNegativeNumber);
+  ch->add_option("--snr", ca->o.snr, "CT contrast-to-noise ratio");
+  ch->add_option("--voxel", ca->o.voxelSize, "CT voxel size (m; 0 = smallest radius / 7)")->check(CLI::NonNegativeNumber);
+  ch->callback([ca] { runChain(*ca); });
 }
 
 }  // namespace grainlab::cli

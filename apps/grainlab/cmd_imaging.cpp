@@ -302,7 +302,7 @@ void registerTrack(CLI::App& app) {
   struct A {
     std::string l0, l1, csv, grey0, grey1, voxelSize;
     imaging::TrackOptions o;
-    bool noRefine = false;
+    bool noRefine = false, oneWay = false;
   };
   auto a = std::make_shared<A>();
   c->add_option("LABELS0", a->l0, "labels of scan k")->required();
@@ -317,11 +317,15 @@ void registerTrack(CLI::App& app) {
   c->add_option("--joint-passes", a->o.jointIterations,
                 "neighbour-compensated registration passes after the first (grey volumes only; default 1, 0 = off)")
       ->check(CLI::Range(0, 10));
+  c->add_flag("--one-way", a->oneWay,
+              "neighbour-compensated pass from scan k to k+1 only (default: both ways, averaged; one way tracks about "
+              "1.5x faster, with about 12 % larger median rotation errors)");
   c->add_option("--partition-sigma", a->o.partitionSigma,
                 "blur (voxels) of the label indicators that splits grey between touching grains (default 1.3)")
       ->check(CLI::Range(0.3, 5.0));
   c->callback([a] {
     a->o.refine = !a->noRefine;
+    a->o.symmetric = !a->oneWay;
     auto ro = readOpts(a->voxelSize);
     LabelVolume L0 = io::readLabels(a->l0, ro), L1 = io::readLabels(a->l1, ro);
     auto g0 = readGrey({a->grey0, a->voxelSize}, L0);

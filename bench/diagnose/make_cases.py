@@ -16,28 +16,50 @@ import argparse, json, os, random, shutil, subprocess, sys, time
 HERE = os.path.dirname(os.path.abspath(__file__))
 P1 = "/work/shared/experiments/P1_wall_friction_public"
 
-# (engine, effect or None, parameters, extra model keys)
+# One row per case: tag (for --select), engine, test, effect or None, its parameters, loading rate (None:
+# --rate). Registry effects not listed: strength_size_effect needs bonded-agglomerate specimens with
+# fracture (bond.* keys, `fractured` scan column), which this P1-based generator does not build.
+# gravity at g = 9.81 on this 4 mm specimen is ~70 Pa of weight against kPa–MPa platen stresses (below
+# any noise), so it is generated at 9.81 (expected: undetectable, reported as such) and at 50 m/s².
+# viscous_damping needs a loading rate at which the dashpot stress is visible: 20 /s.
 CASES = [
-    ("grainlab", None, {}, {}),
-    ("grainlab", None, {}, {}),
-    ("grainlab", "wall_friction", {"mu_wall": 0.1}, {}),
-    ("grainlab", "wall_friction", {"mu_wall": 0.3}, {}),
-    ("grainlab", "rolling_resistance", {"mu_roll": 0.2}, {}),
-    ("grainlab", "hertz_contact", {"shear_modulus": 3.0e8}, {}),
-    ("yade", None, {"mu_wall": 0.0}, {}),
-    ("yade", "wall_friction", {"mu_wall": 0.15}, {}),
+    ("ctrl_g1", "grainlab", "oedometer", None, {}, None),
+    ("ctrl_g2", "grainlab", "oedometer", None, {}, None),
+    ("wf_g_lo", "grainlab", "oedometer", "wall_friction", {"mu_wall": 0.1}, None),
+    ("wf_g_hi", "grainlab", "oedometer", "wall_friction", {"mu_wall": 0.3}, None),
+    ("rr_g_lo", "grainlab", "oedometer", "rolling_resistance", {"mu_roll": 0.2}, None),
+    ("rr_g_hi", "grainlab", "oedometer", "rolling_resistance", {"mu_roll": 0.5}, None),
+    ("hz_g_lo", "grainlab", "oedometer", "hertz_contact", {"shear_modulus": 3.0e8}, None),
+    ("hz_g_hi", "grainlab", "oedometer", "hertz_contact", {"shear_modulus": 3.0e9}, None),
+    ("vd_g_lo", "grainlab", "oedometer", "viscous_damping", {"beta": 0.3}, 20.0),
+    ("vd_g_hi", "grainlab", "oedometer", "viscous_damping", {"beta": 0.9}, 20.0),
+    ("gr_g_lo", "grainlab", "oedometer", "gravity", {"g": 9.81}, None),
+    ("gr_g_hi", "grainlab", "oedometer", "gravity", {"g": 50.0}, None),
+    ("ctrl_gt", "grainlab", "triaxial", None, {}, None),
+    ("pf_gt", "grainlab", "triaxial", "platen_friction", {"mu_platen": 0.4}, None),
+    ("rr_gt", "grainlab", "triaxial", "rolling_resistance", {"mu_roll": 0.3}, None),
+    ("ctrl_y", "yade", "oedometer", None, {"mu_wall": 0.0}, None),
+    ("wf_y_lo", "yade", "oedometer", "wall_friction", {"mu_wall": 0.15}, None),
+    ("wf_y_hi", "yade", "oedometer", "wall_friction", {"mu_wall": 0.35}, None),
+    ("hz_y", "yade", "oedometer", "hertz_contact", {"shear_modulus": 1.0e8}, None),
 ]
+# the bench of 2026-12-12 07:40 (8 cases); `--select legacy`
+LEGACY = ["ctrl_g1", "ctrl_g2", "wf_g_lo", "wf_g_hi", "rr_g_lo", "hz_g_lo", "ctrl_y", "wf_y_lo"]
 
 
-def manifest(height, radius, rate, strains, scan_strains, desc):
-    return {
-        "format": "grainlab-experiment/1", "test": "oedometer", "description": desc,
+def manifest(height, radius, rate, strains, scan_strains, desc, test="oedometer", confining=None):
+    m = {
+        "format": "grainlab-experiment/1", "test": test, "description": desc,
         "specimen": {"shape": "cylinder", "radius": radius, "height": height, "bottom_z": 0.0},
         "grain_material": {"density": 2650.0},
         "loading": {"moving_platen": "top", "axial_strain_rate": rate},
         "curves": "load.csv",
         "scans": [{"file": "scan_%03d.csv" % k, "axial_strain": e} for k, e in enumerate([0.0] + scan_strains)],
     }
+    if test == "triaxial":
+        m["specimen"]["confining_stress"] = confining
+        m["specimen"]["lateral_boundary"] = "rigid_servo"
+    return m
 
 
 def model_toml(effect, params, kn, mu):
@@ -60,10 +82,13 @@ def main():
     ap.add_argument("--grainlab", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--seed", type=int, default=2026)
-    ap.add_argument("--only", choices=["g", "y"], default=None)
+    ap.add_argument("--only", choices=["g", "y"], default=None, help="engine filter: g = grainlab, y = YADE")
+    ap.add_argument("--select", default=None, help="comma list of case tags (see CASES), or 'legacy'")
+    ap.add_argument("--skip", default=None, help="comma list of case tags not to make")
     ap.add_argument("--rate", type=float, default=2.0)
     ap.add_argument("--samples", type=int, default=80)
     ap.add_argument("--final-strain", type=float, default=0.08)
+    ap.add_argument("--confining", type=float, default=2.0e5, help="triaxial confining stress (Pa)")
     ap.add_argument("--scan0", default=P1 + "/scan_000.csv")
     a = ap.parse_args()
     rng = random.Random(a.seed)
@@ -75,24 +100,32 @@ def main():
     os.makedirs(a.out + "/truth", exist_ok=True)
     work = a.out + "/work"
     os.makedirs(work, exist_ok=True)
+    sel = None
+    if a.select:
+        sel = set(LEGACY) if a.select == "legacy" else set(a.select.split(","))
+    skip = set(a.skip.split(",")) if a.skip else set()
     order = list(range(len(CASES)))
     rng.shuffle(order)
     for n, ci in enumerate(order):
-        engine, effect, params, _ = CASES[ci]
-        if a.only and engine[0] != a.only:
-            continue
+        tag, engine, test, effect, params, rate = CASES[ci]
+        rate = rate or a.rate
+        # the random draws happen for every case so that a case's id and parameters do not depend on the selection
         cid = "case_%02d_%04x" % (n + 1, rng.randrange(1 << 16))
+        mu = round(rng.uniform(0.3, 0.6), 3)
+        kn = round(10 ** rng.uniform(4.5, 5.5), -2)
+        young = round(10 ** rng.uniform(7.8, 8.5), -5)
+        if (a.only and engine[0] != a.only) or (sel is not None and tag not in sel) or tag in skip:
+            continue
         bdir = a.out + "/bundles/" + cid
         shutil.rmtree(bdir, ignore_errors=True)
         os.makedirs(bdir)
-        mu = round(rng.uniform(0.3, 0.6), 3)
-        kn = round(10 ** rng.uniform(4.5, 5.5), -2)
         t0 = time.time()
+        conf = a.confining if test == "triaxial" else None
         if engine == "grainlab":
             tdir = work + "/" + cid + "_template"
             shutil.rmtree(tdir, ignore_errors=True)
             os.makedirs(tdir)
-            m = manifest(H, R, a.rate, strains, scan_strains, "template")
+            m = manifest(H, R, rate, strains, scan_strains, "template", test, conf)
             json.dump(m, open(tdir + "/experiment.json", "w"), indent=1)
             open(tdir + "/load.csv", "w").write("axial_strain\n" + "".join("%.9e\n" % e for e in strains))
             for k in range(len(scan_strains) + 1):
@@ -102,36 +135,45 @@ def main():
             r = subprocess.run([a.grainlab, "-q", "simulate", "--from-experiment", tdir, "--model", work + "/" + cid + ".toml",
                                 "--out", sdir, "--no-vtk", "--no-hdf5", "--threads", "1"], capture_output=True, text=True, timeout=1800)
             if r.returncode != 0:
-                print("FAILED", cid, r.stderr.strip()[-400:], file=sys.stderr)
+                print("FAILED", cid, tag, r.stderr.strip()[-400:], file=sys.stderr)
                 shutil.rmtree(bdir)
                 continue
             shutil.copy(sdir + "/load.csv", bdir + "/load.csv")
             for k in range(len(scan_strains) + 1):
                 shutil.copy(sdir + "/scan_%03d.csv" % k if k else a.scan0, bdir + "/scan_%03d.csv" % k)
             actual = scan_strains
-            truth_model = {"engine": "grainlab DEM", "normal_stiffness": kn if effect != "hertz_contact" else None, "friction": mu}
+            truth_model = {"engine": "grainlab DEM", "test": test, "normal_stiffness": kn if effect != "hertz_contact" else None,
+                           "friction": mu}
         else:
+            if test != "oedometer":
+                raise SystemExit("the YADE recorder makes oedometer tests only")
             pj = work + "/" + cid + "_yade.json"
-            young = round(10 ** rng.uniform(7.8, 8.5), -5)
-            json.dump({"radius": R, "height": H, "young": young, "mu": mu, "mu_wall": params.get("mu_wall", 0.0), "rate": a.rate,
-                       "final_strain": a.final_strain, "samples": a.samples, "scan_strains": scan_strains, "damping": 0.4},
-                      open(pj, "w"))
+            yp = {"radius": R, "height": H, "young": young, "mu": mu, "mu_wall": params.get("mu_wall", 0.0), "rate": rate,
+                  "final_strain": a.final_strain, "samples": a.samples, "scan_strains": scan_strains, "damping": 0.4}
+            if effect == "hertz_contact":  # Hertz–Mindlin (YADE MindlinPhys): E from G and nu
+                yp["law"] = "hertz"
+                yp["poisson"] = 0.2
+                yp["young"] = 2 * params["shear_modulus"] * (1 + 0.2)
+            json.dump(yp, open(pj, "w"))
             r = subprocess.run(["yade", "-n", "-j1", "-x", HERE + "/yade_oedometer.py", a.scan0, bdir, pj], capture_output=True,
                                text=True, timeout=1800)
             if r.returncode != 0 or not os.path.exists(bdir + "/load.csv"):
-                print("FAILED", cid, (r.stdout + r.stderr).strip()[-400:], file=sys.stderr)
+                print("FAILED", cid, tag, (r.stdout + r.stderr).strip()[-400:], file=sys.stderr)
                 shutil.rmtree(bdir)
                 continue
             actual = json.load(open(bdir + "/yade_run.json"))["scan_strains_actual"]
             os.remove(bdir + "/yade_run.json")
-            truth_model = {"engine": "YADE 2023.02a", "contact_modulus": young, "friction": mu}
-        m = manifest(H, R, a.rate, strains, actual, "oedometric compression of a dry granular specimen in a rigid mould")
+            truth_model = {"engine": "YADE 2023.02a", "test": test, "contact_modulus": yp["young"], "friction": mu,
+                           "law": yp.get("law", "linear (FrictPhys)")}
+        m = manifest(H, R, rate, strains, actual,
+                     "oedometric compression of a dry granular specimen in a rigid mould" if test == "oedometer"
+                     else "drained triaxial compression of a dry granular specimen", test, conf)
         m["scans"] = m["scans"][: len(actual) + 1]
         json.dump(m, open(bdir + "/experiment.json", "w"), indent=1)
-        truth = {"case": cid, "missing_physics": ([{"name": effect, "parameters": params}] if effect else []),
+        truth = {"case": cid, "tag": tag, "missing_physics": ([{"name": effect, "parameters": params}] if effect else []),
                  "model": truth_model, "generation_seconds": round(time.time() - t0, 1)}
         json.dump(truth, open(a.out + "/truth/" + cid + ".json", "w"), indent=1)
-        print("made", cid, "in %.0f s" % (time.time() - t0), flush=True)
+        print("made", cid, tag, "in %.0f s" % (time.time() - t0), flush=True)
 
 
 if __name__ == "__main__":

@@ -36,7 +36,9 @@ def score(diag, truth):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--grainlab", required=True)
-    ap.add_argument("--cases", required=True)
+    ap.add_argument("--cases", required=True, nargs="+", help="one or more folders made by make_cases.py")
+    ap.add_argument("--ids", default=None, help="comma list of case ids to run (default: all)")
+    ap.add_argument("--threads", default="0")
     ap.add_argument("--out", required=True)
     ap.add_argument("--forward", default="column")
     ap.add_argument("--budget-minutes", default="15")
@@ -48,24 +50,31 @@ def main():
     if not a.no_p1 and os.path.exists(P1):
         jobs.append(("P1_wall_friction_public", P1, {"missing_physics": [{"name": "wall_friction", "parameters": {"mu_wall": 0.2}}],
                                                      "model": {"engine": "YADE 2023.02a (public, README)"}}))
-    bdir = os.path.join(a.cases, "bundles")
-    for cid in sorted(os.listdir(bdir)) if os.path.isdir(bdir) else []:
-        jobs.append((cid, os.path.join(bdir, cid), None))
+    ids = set(a.ids.split(",")) if a.ids else None
+    caseDir = {}
+    for cdir in a.cases:
+        bdir = os.path.join(cdir, "bundles")
+        for cid in sorted(os.listdir(bdir)) if os.path.isdir(bdir) else []:
+            if ids is not None and cid not in ids:
+                continue
+            caseDir[cid] = cdir
+            jobs.append((cid, os.path.join(bdir, cid), None))
     rows = []
     for cid, bundle, truth in jobs:
         out = os.path.join(a.out, cid)
         t0 = time.time()
         r = subprocess.run([a.grainlab, "-q", "diagnose", bundle, "--out", out, "--forward", a.forward, "--budget-minutes",
-                            a.budget_minutes], capture_output=True, text=True)
+                            a.budget_minutes, "--threads", a.threads, "--no-plots"], capture_output=True, text=True)
         dt = time.time() - t0
         if truth is None:  # read the answer only after the diagnosis finished
-            truth = json.load(open(os.path.join(a.cases, "truth", cid + ".json")))
+            truth = json.load(open(os.path.join(caseDir[cid], "truth", cid + ".json")))
         if r.returncode != 0:
             rows.append({"case": cid, "error": r.stderr.strip()[-300:], "runtime_s": dt, "engine": truth["model"]["engine"]})
             continue
         diag = json.load(open(os.path.join(out, "diagnosis.json")))
         s = score(diag, truth)
-        s.update({"case": cid, "runtime_s": dt, "engine": truth["model"]["engine"], "simulator": diag["simulator"]})
+        s.update({"case": cid, "runtime_s": dt, "engine": truth["model"]["engine"], "simulator": diag["simulator"],
+                  "test": diag.get("test", ""), "tag": truth.get("tag", "")})
         rows.append(s)
         print(cid, s["named"], "truth", s["truth"], "ok" if s["correct"] else "WRONG", "%.0f s" % dt, flush=True)
     json.dump(rows, open(os.path.join(a.out, "bench.json"), "w"), indent=1)
@@ -77,7 +86,8 @@ def main():
             md.append("| %s | %s | | error: %s | no | | | %.0f s |" % (s["case"], s["engine"], s["error"].replace("|", "/")[:120], s["runtime_s"]))
             continue
         red = ("%.3g → %.3g (%.1f×)" % (s["misfit_before"], s["misfit_after"], s["reduction"])) if s["reduction"] else "%.3g" % s["misfit_before"]
-        md.append("| %s | %s | %s | %s | %s | %s | %s | %.0f s |" % (s["case"], s["engine"], ", ".join(s["truth"]) or "[]",
+        md.append("| %s | %s | %s | %s | %s | %s | %s | %.0f s |" % (s["case"], s["engine"] + (" " + s["test"] if s.get("test") else ""),
+                                                                 ", ".join(s["truth"]) or "[]",
                                                                  ", ".join(s["named"]) or "[]", "yes" if s["correct"] else "**no**",
                                                                  "; ".join(s["parameter_error"]) or "—", red, s["runtime_s"]))
     ok = sum(1 for s in rows if s.get("correct"))

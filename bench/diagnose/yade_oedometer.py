@@ -1,7 +1,8 @@
 # YADE 2023.02a oedometer recorder for grainlab's concealed diagnose cases (bench/diagnose/make_cases.py).
 # usage: yade -n -j1 -x yade_oedometer.py SCAN0.csv OUT_DIR PARAMS.json
 # PARAMS.json: {"radius": m, "height": m, "young": Pa, "mu": grain friction, "mu_wall": side-wall friction,
-#               "rate": 1/s, "final_strain": -, "samples": n, "scan_strains": [..], "damping": local}
+#               "rate": 1/s, "final_strain": -, "samples": n, "scan_strains": [..], "damping": local,
+#               optional "law": "linear" (FrictPhys, default) | "hertz" (MindlinPhys), "poisson": 0.3}
 # Writes OUT_DIR/load.csv (axial_strain, axial_displacement, top_force, bottom_force, axial_stress) and
 # OUT_DIR/scan_NNN.csv (id,x,y,z,radius,qw,qx,qy,qz). Compression positive.
 import sys, json, math
@@ -11,10 +12,12 @@ from yade import *  # noqa
 scan0, out, pfile = sys.argv[1], sys.argv[2], sys.argv[3]
 P = json.load(open(pfile))
 R, H, E = P["radius"], P["height"], P["young"]
-grain = O.materials.append(FrictMat(young=E, poisson=0.3, frictionAngle=math.atan(P["mu"]), density=2650.0))
+HERTZ = P.get("law", "linear") == "hertz"  # Hertz–Mindlin (MindlinPhys: G = E / (2 (1 + nu))) instead of linear FrictPhys
+NU = P.get("poisson", 0.3)
+grain = O.materials.append(FrictMat(young=E, poisson=NU, frictionAngle=math.atan(P["mu"]), density=2650.0))
 # interaction friction = min of the two materials' angles: side wall gets mu_wall, platens 0
-side = O.materials.append(FrictMat(young=E, poisson=0.3, frictionAngle=math.atan(P["mu_wall"]), density=2650.0))
-plat = O.materials.append(FrictMat(young=E, poisson=0.3, frictionAngle=0.0, density=2650.0))
+side = O.materials.append(FrictMat(young=E, poisson=NU, frictionAngle=math.atan(P["mu_wall"]), density=2650.0))
+plat = O.materials.append(FrictMat(young=E, poisson=NU, frictionAngle=0.0, density=2650.0))
 O.bodies.append(geom.facetCylinder(center=(0, 0, 0.5 * H), radius=R, height=1.3 * H, segmentsNumber=48, wallMask=4,
                                    material=side))
 bottom = O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=plat))
@@ -28,7 +31,8 @@ O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb(), Bo1_Wall_Aabb()], verletDist=0.05 * R / 10),
     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys()], [Law2_ScGeom_FrictPhys_CundallStrack()]),
+                    [Ip2_FrictMat_FrictMat_MindlinPhys()] if HERTZ else [Ip2_FrictMat_FrictMat_FrictPhys()],
+                    [Law2_ScGeom_MindlinPhys_Mindlin()] if HERTZ else [Law2_ScGeom_FrictPhys_CundallStrack()]),
     NewtonIntegrator(damping=P.get("damping", 0.4), gravity=(0, 0, 0)),
 ]
 O.dt = 0.3 * PWaveTimeStep()

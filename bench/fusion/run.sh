@@ -1,9 +1,19 @@
 #!/usr/bin/env bash
-# Contact-force inversion vs stress noise on DEM-made truth (bench_fusion) + the fusion tests' numbers.
-# Usage: bench/fusion/run.sh [build-dir] [lattice n]
+# Fusion benches (bench/RESULTS.md, section fusion):
+#  1. bench_oedometer: contact-force inversion on DEM oedometer truth (random polydisperse packing),
+#     errors vs stress noise at several axial strains (two packing seeds);
+#  2. bench_chain: the whole chain (CT volume -> grains + contacts; 3DXRD forward model -> strains ->
+#     stresses; match; forces) on one synthetic specimen, with its HTML report in $OUT/chain_report;
+#  3. bench_fusion: the older lattice truth; 4. the fusion tests' printed numbers.
+# Usage: bench/fusion/run.sh [build-dir] [grains] [out-dir]     (~10 min on one free core)
 set -euo pipefail
 B=${1:-build}
-N=${2:-4}
-cmake --build "$B" --target bench_fusion test_fusion -j2
-"$B/fusion/bench_fusion" "$N"
-"$B/tests/test_fusion" --gtest_filter='Matching.Synthetic*:ContactForces.DemTruth*' | grep -E "seed|zero noise|stress noise|DEM case"
+N=${2:-250}
+OUT=${3:-fusion_bench_out}
+mkdir -p "$OUT"
+cmake --build "$B" --target bench_oedometer bench_chain bench_fusion test_fusion -j2
+for seed in 1 2; do "$B/fusion/bench_oedometer" "$N" "$seed" 0,3,10,30 1e-2,2e-2,3e-2; done
+"$B/fusion/bench_chain" "$N" 2e-2 "$OUT/chain_report" 0.7
+"$B/fusion/bench_fusion" 4
+"$B/tests/test_fusion" --gtest_filter='Matching.Synthetic*:ContactForces.DemTruth*:Oedometer*:SyntheticChain*' |
+  grep -E "seed|zero noise|stress noise|DEM case|oedometer|chain:"

@@ -48,6 +48,12 @@ Index Bonds::add(const BondSpec& s, const Particles& p) {
   return idx;
 }
 
+void Bonds::reserve(std::size_t n) {
+  i.reserve(n); j.reserve(n); kind.reserve(n); agglomerate.reserve(n); broken.reserve(n);
+  for (auto* v : {&radius, &kn, &ks, &sigmaC, &tauC, &fn, &fsx, &fsy, &fsz, &mn, &msx, &msy, &msz, &nx, &ny, &nz})
+    v->reserve(n);
+}
+
 std::size_t Bonds::intactCount() const {
   return static_cast<std::size_t>(std::count(broken.begin(), broken.end(), std::uint8_t{0}));
 }

@@ -110,13 +110,14 @@ MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
 // ------------------------------------------------------------------------------- contact law
 
 MembraneContactLaw::MembraneContactLaw(std::unique_ptr<ContactLaw> grainLaw, double membraneRadius, double kn, double ks,
-                                       double mu)
-    : mBase(std::move(grainLaw)), mRm(membraneRadius), mKn(kn), mKs(ks), mMu(mu) {
+                                       double mu, double membraneKn)
+    : mBase(std::move(grainLaw)), mRm(membraneRadius), mKn(kn), mKs(ks), mMu(mu), mKnMM(membraneKn) {
   if (!mBase) throw Error(ErrorKind::Value, "MembraneContactLaw: a grain contact law is required");
   mParams = ParamSet({{"membrane_radius", "m", membraneRadius, 1e-12, 1e300, "radius identifying membrane spheres", false},
                       {"normal_stiffness", "N/m", kn, 1e-12, 1e300, "membrane-grain normal stiffness"},
                       {"shear_stiffness", "N/m", ks, 0, 1e300, "membrane-grain shear stiffness"},
-                      {"friction", "", mu, 0, 100, "membrane-grain Coulomb friction"}},
+                      {"friction", "", mu, 0, 100, "membrane-grain Coulomb friction"},
+                      {"membrane_stiffness", "N/m", membraneKn, 0, 1e300, "membrane-membrane overlap repulsion (0: none)"}},
                      "membrane_contact");
 }
 
@@ -126,10 +127,12 @@ void MembraneContactLaw::compute(const ContactInput& in, ContactHistory& h, Cont
     mBase->compute(in, h, out);
     return;
   }
-  if (ma && mb) {  // neighbouring membrane spheres: the contact bonds carry the force
-    out.force.setZero();
-    out.fnElastic = 0;
-    out.kn = out.ks = 0;
+  if (ma && mb) {  // two membrane spheres: bonds carry the force; overlap repelled with mKnMM (no shear)
+    const double fn = mKnMM * in.overlap;
+    out.force = fn * in.normal;
+    out.fnElastic = fn;
+    out.kn = mKnMM;
+    out.ks = 0;
     out.friction = 0;
     out.sliding = false;
     h = ContactHistory{};
@@ -162,7 +165,7 @@ void MembraneContactLaw::compute(const ContactInput& in, ContactHistory& h, Cont
 
 double MembraneContactLaw::normalStiffness(double ra, double rb, double overlap, const Wall* wall) const {
   const bool ma = wall == nullptr && ra > 0 && isMembrane(ra), mb = isMembrane(rb);
-  if (ma && mb) return 0.0;
+  if (ma && mb) return mKnMM;
   if (ma || mb) return mKn;
   return mBase->normalStiffness(ra, rb, overlap, wall);
 }
@@ -175,7 +178,7 @@ double MembraneContactLaw::shearStiffness(double ra, double rb, double overlap, 
 double MembraneContactLaw::strainEnergy(const ContactInput& in, const ContactHistory& h) const {
   const bool ma = in.wall == nullptr && isMembrane(in.ra), mb = isMembrane(in.rb);
   if (!ma && !mb) return mBase->strainEnergy(in, h);
-  if (ma && mb) return 0.0;
+  if (ma && mb) return 0.5 * mKnMM * in.overlap * in.overlap;
   const double fn = mKn * in.overlap;
   const double fs2 = h.fs[0] * h.fs[0] + h.fs[1] * h.fs[1] + h.fs[2] * h.fs[2];
   return 0.5 * fn * fn / mKn + (mKs > 0 ? 0.5 * fs2 / mKs : 0.0);
@@ -186,7 +189,10 @@ double MembraneContactLaw::strainEnergy(const ContactInput& in, const ContactHis
 ParamSet MembranePressureEffect::declare() {
   return ParamSet({{"pressure", "Pa", 0.0, -1e10, 1e10, "cell pressure on the membrane (negative: internal pressure, outward)"},
                    {"direction", "", 0.0, 0, 1, "0: horizontal radial (seed); 1: normal of the neighbours' quadrilateral", false},
-                   {"inner_surface", "", 1.0, 0, 1, "1: area on the grain-contact surface (rho - r_m)/rho; 0: at the sphere centres", false}},
+                   {"inner_surface", "", 1.0, 0, 1, "1: area on the grain-contact surface (rho - r_m)/rho; 0: at the sphere centres", false},
+                   {"diagonal_tension_only", "", 0.0, 0, 1,
+                    "1: the row-to-row membrane bonds carry tension only (no compression, no shear); 0: full contact bonds (seed)",
+                    false}},
                   "membrane_pressure");
 }
 
@@ -194,7 +200,8 @@ MembranePressureEffect::MembranePressureEffect(const ParamSet& p)
     : mParams(p),
       mPressure(p["pressure"]),
       mDirection(static_cast<int>(std::lround(p["direction"]))),
-      mInner(static_cast<int>(std::lround(p["inner_surface"]))) {}
+      mInner(static_cast<int>(std::lround(p["inner_surface"]))),
+      mDiagonalTensionOnly(static_cast<int>(std::lround(p["diagonal_tension_only"]))) {}
 
 void MembranePressureEffect::attach(MembraneMesh mesh, Index bottomPlaten, Index topPlaten) {
   mMesh = std::move(mesh);
@@ -224,6 +231,8 @@ void MembranePressureEffect::setup(Simulation& sim) {
   mContactForce.assign(mMesh.size(), Vec3::Zero());
   mNodeOf.assign(P.size(), -1);
   for (std::size_t n = 0; n < mMesh.size(); ++n) mNodeOf[mIndex[n]] = static_cast<std::int32_t>(n);
+  mNodeRow.resize(mMesh.size());
+  for (std::size_t n = 0; n < mMesh.size(); ++n) mNodeRow[n] = static_cast<std::int32_t>(n / static_cast<std::size_t>(mMesh.perRow));
   for (Index b : mMesh.bonds)
     if (b < 0 || static_cast<std::size_t>(b) >= sim.scene().bonds.size())
       throwValue("membrane", "bond", std::to_string(b), "membrane bond not in the scene");
@@ -232,8 +241,39 @@ void MembranePressureEffect::setup(Simulation& sim) {
 void MembranePressureEffect::applyForces(Simulation& sim) {
   if (mIndex.empty()) return;
   Particles& P = sim.scene().particles;
-  const Bonds& B = sim.scene().bonds;
+  Bonds& B = sim.scene().bonds;
   const int R = mMesh.rows, N = mMesh.perRow;
+  // diagonal_tension_only (experimental, off by default): the row-to-row bonds carry tension only, no compression and no
+  // shear. A bond pushed into compression goes slack: its force, already added by the bond stage, is
+  // taken back and its incremental force restarts from zero (its rest length follows the shortening,
+  // as a latex membrane wrinkles at ~zero compressive stress); the shear force is taken back always.
+  // As full contact bonds (seed), the diagonals' compression and shear springs turn the axial
+  // shortening of the sheet during shear into hoop-direction forces that squeeze the specimen
+  // (small triaxial test: +78 % of sigma3 at 6 % axial strain, docs/dem-scenarios.md).
+  if (mDiagonalTensionOnly)
+    for (Index b : mMesh.bonds) {
+      if (B.broken[b]) continue;
+      const Index i = B.i[b], j = B.j[b];
+      if (mNodeRow[mNodeOf[i]] == mNodeRow[mNodeOf[j]]) continue;  // in-row (hoop) bond: full
+      const Vec3 nrm(B.nx[b], B.ny[b], B.nz[b]);
+      Vec3 F(B.fsx[b], B.fsy[b], B.fsz[b]);  // bond force on j (−F on i) to take back
+      B.fsx[b] = B.fsy[b] = B.fsz[b] = 0;
+      if (B.fn[b] > 0) {
+        F += B.fn[b] * nrm;
+        B.fn[b] = 0;
+      }
+      // the two spheres may not pass through each other: once they overlap (the sheet shortened by
+      // more than the initial 0.236 r_m diagonal gap) they repel with the bond stiffness, as the
+      // seed's membrane balls contact each other; stored in fn (> 0 compression) so the grain contact
+      // force below excludes it like a bond force, and reset at the next step
+      const double ov = P.radius[i] + P.radius[j] - (P.position(j) - P.position(i)).norm();
+      if (ov > 0) {
+        B.fn[b] = B.kn[b] * ov;
+        F -= B.fn[b] * nrm;
+      }
+      P.fx[j] -= F.x(); P.fy[j] -= F.y(); P.fz[j] -= F.z();
+      P.fx[i] += F.x(); P.fy[i] += F.y(); P.fz[i] += F.z();
+    }
   // edge rows: laterally fixed, moving with their platens in z (velocity applied in the next predict)
   // (while edge-radial following is on, e.g. during consolidation, each edge ring is also moved
   // radially, kinematically, to the mean radius of the row next to it)
@@ -310,6 +350,79 @@ void MembranePressureEffect::applyForces(Simulation& sim) {
   mNetForce = net;
   mLateral = lateralArea > 0 ? lateral / lateralArea : 0.0;
   mLateralArea = lateralArea;
+}
+
+void MembranePressureEffect::relaxBonds(Simulation& sim) {
+  Bonds& B = sim.scene().bonds;
+  for (Index b : mMesh.bonds) B.fn[b] = B.fsx[b] = B.fsy[b] = B.fsz[b] = B.mn[b] = B.msx[b] = B.msy[b] = B.msz[b] = 0;
+}
+
+// ------------------------------------------------------------------------------- diagnostics
+
+MembraneDiagnostics membraneDiagnostics(const Simulation& sim, const MembranePressureEffect& m) {
+  MembraneDiagnostics d;
+  const auto& mesh = m.mesh();
+  if (!m.ready() || mesh.rows < 3) return d;
+  const Scene& S = sim.scene();
+  const Particles& P = S.particles;
+  const Bonds& B = S.bonds;
+  const int R = mesh.rows, N = mesh.perRow;
+  const int m0 = R >= 6 ? 2 : 1, m1 = R >= 6 ? R - 3 : R - 2;
+  std::unordered_map<Index, int> rowOf;
+  rowOf.reserve(mesh.size());
+  for (std::size_t n = 0; n < mesh.size(); ++n) rowOf[m.particleIndex(n)] = static_cast<int>(n / static_cast<std::size_t>(N));
+  const Vec3 ax = mesh.axisPoint;
+  auto radial = [&](Index k) {
+    Vec3 e(P.x[k] - ax.x(), P.y[k] - ax.y(), 0);
+    const double r = e.norm();
+    return r > 0 ? Vec3(e / r) : Vec3::Zero();
+  };
+  double inRow = 0, diag = 0, shear = 0, hs = 0, ds = 0;
+  int nh = 0, nd = 0;
+  for (Index b : mesh.bonds) {
+    if (B.broken[b]) continue;
+    const Index i = B.i[b], j = B.j[b];
+    const int ri = rowOf.at(i), rj = rowOf.at(j);
+    const Vec3 nrm(B.nx[b], B.ny[b], B.nz[b]);
+    const Vec3 Fj = B.fn[b] * nrm + Vec3(B.fsx[b], B.fsy[b], B.fsz[b]);  // force on j; -Fj on i
+    const double L = (P.position(j) - P.position(i)).norm();
+    const double elong = B.kn[b] > 0 ? -B.fn[b] / B.kn[b] : 0.0;  // incremental from zero: rest at creation
+    const double strain = L - elong > 0 ? elong / (L - elong) : 0.0;
+    double inward = 0;  // inward radial force the bond puts on the measured nodes
+    const Vec3 Fs(B.fsx[b], B.fsy[b], B.fsz[b]);
+    if (rj >= m0 && rj <= m1) { inward += -Fj.dot(radial(j)); shear += -Fs.dot(radial(j)); }
+    if (ri >= m0 && ri <= m1) { inward += Fj.dot(radial(i)); shear += Fs.dot(radial(i)); }
+    if (ri == rj) {
+      inRow += inward;
+      if (ri >= m0 && ri <= m1) { hs += strain; ++nh; }
+    } else {
+      diag += inward;
+      if (std::min(ri, rj) >= m0 && std::max(ri, rj) <= m1) { ds += strain; ++nd; }
+    }
+  }
+  const double A = m.measuredArea();
+  d.pressureStress = m.pressure();
+  d.contactStress = m.lateralStress();
+  d.inRowBondStress = A > 0 ? inRow / A : 0.0;
+  d.diagonalBondStress = A > 0 ? diag / A : 0.0;
+  d.shearBondStress = A > 0 ? shear / A : 0.0;
+  d.hoopStrain = nh > 0 ? hs / nh : 0.0;
+  d.diagonalStrain = nd > 0 ? ds / nd : 0.0;
+  double rs = 0, zs0 = 0, zs1 = 0;
+  int nr = 0;
+  for (int r = m0; r <= m1; ++r)
+    for (int c = 0; c < N; ++c) {
+      const Vec3 x = P.position(m.particleIndex(mesh.node(r, c)));
+      rs += std::hypot(x.x() - ax.x(), x.y() - ax.y());
+      ++nr;
+    }
+  for (int c = 0; c < N; ++c) {
+    zs0 += P.position(m.particleIndex(mesh.node(0, c))).z();
+    zs1 += P.position(m.particleIndex(mesh.node(R - 1, c))).z();
+  }
+  d.meanRadius = nr > 0 ? rs / nr : 0.0;
+  d.meanRowSpacing = (zs1 - zs0) / N / (R - 1);
+  return d;
 }
 
 // ------------------------------------------------------------------------------------ volume

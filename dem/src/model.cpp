@@ -51,6 +51,7 @@ const std::vector<ModelKeySpec>& modelKeySpecs() {
       {"bond.shear_strength_mean", "Pa", 750e6, 0.0, kBig, "mean shear strength"},
       {"bond.shear_strength_sd", "Pa", 175e6, 0.0, kBig, "sd of the per-agglomerate shear strength"},
       {"bond.seed", "", 1.0, 0.0, 4.0e9, "random seed of the strength draw"},
+      {"bond.correlated_strengths", "", 0.0, 0.0, 1.0, "1: shear strength from the same normal draw as the tensile one (seed ch. 6: equal); 0: independent draws"},
       {"specimen.sub_radius", "m", 0.0, 0.0, kBig, "agglomerate sub-sphere radius (0: grain radius / 4)"},
       {"specimen.target_void_ratio", "", 0.0, 0.0, 100.0, "scale radii to this void ratio (0: keep scan radii)"},
       {"specimen.seed", "", 1.0, 0.0, 4.0e9, "random seed of the specimen builder"},
@@ -69,6 +70,7 @@ const std::vector<ModelKeySpec>& modelKeySpecs() {
       {"membrane.grain_friction", "", 0.0, 0.0, 100.0, "membrane-grain Coulomb friction"},
       {"membrane.direction", "", 0.0, 0.0, 1.0, "pressure direction: 0 horizontal radial (seed), 1 quadrilateral normal"},
       {"membrane.inner_surface", "", 1.0, 0.0, 1.0, "1: pressure area on the grain-contact surface; 0: at the sphere centres (seed)"},
+      {"membrane.diagonal_tension_only", "", 0.0, 0.0, 1.0, "1 (experimental): row-to-row membrane bonds carry tension only (no compression, no shear); 0: full contact bonds (seed)"},
   };
   return specs;
 }

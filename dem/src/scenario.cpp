@@ -754,6 +754,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     mp.set("pressure", e.specimen.confiningStress, "experiment");
     mp.set("direction", m.get("membrane.direction"), "model");
     mp.set("inner_surface", m.get("membrane.inner_surface"), "model");
+    mp.set("diagonal_tension_only", m.get("membrane.diagonal_tension_only"), "model");
     auto eff = Registry::instance().makeEffect("membrane_pressure", mp, true);
     auto* mpe = dynamic_cast<MembranePressureEffect*>(eff.get());
     mpe->attach(std::move(membraneMesh), rig.bottom, rig.top);
@@ -882,7 +883,11 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       W.servo.enabled = false;
       W.velocity = Vec3::Zero();
     }
-    if (rig.membrane) rig.membrane->setEdgeRowsFollowRadially(false);
+    if (rig.membrane) {
+      rig.membrane->setEdgeRowsFollowRadially(false);
+      // experimental membrane variant: stress-free on the consolidated specimen (seed: installed after it)
+      if (rig.membrane->diagonalTensionOnly()) rig.membrane->relaxBonds(sim);
+    }
     rig.H0 = height(sim.scene(), rig);
     rig.A0 = area(sim.scene(), rig);
     rig.V0 = rig.A0 * rig.H0;
@@ -982,6 +987,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       row.push_back(gs.brokenBondFraction);
     }
     res.curves.addRow(row);
+    if (o.observer) o.observer(sim, target);
     const double p = e.test == TestKind::SingleParticle ? top / (singleD * singleD) : 0.5 * (top / rig.A0 + lat);
     static_cast<void>(p);
     if (e.test != TestKind::SingleParticle) {

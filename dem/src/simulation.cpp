@@ -8,6 +8,7 @@
 
 #include "grainlab/core/error.h"
 #include "grainlab/dem/integrator.h"
+#include "linear_contact_impl.h"
 
 namespace grainlab::dem {
 
@@ -284,6 +285,7 @@ void Simulation::stageContactForces() {
   mPairSplit[T] = n;
   evenSplit(mWallSplit, nw, T);
   const ContactLaw& law = *mContactLaw;
+  const LinearContact* lin = dynamic_cast<const LinearContact*>(mContactLaw.get());
   const double dt = mDt, s = mOptions.densityScaling;
   const std::size_t nEff = mContactEffects.size();
   const Effect* const* eff = mContactEffects.data();
@@ -340,7 +342,8 @@ void Simulation::stageContactForces() {
         in.wrel = wj - wi;
         in.wall = nullptr;
         out.moment.setZero();
-        law.compute(in, H[k], out);
+        if (lin) lin->computeInline(in, H[k], out);  // no virtual call for the linear law
+        else law.compute(in, H[k], out);
         for (std::size_t e = 0; e < nEff; ++e) eff[e]->onContact(in, H[k], out);
         const Vec3& F = out.force;
         // torque on j: (aj n) × F + M ; on i: (ai n) × (−F) − M
@@ -388,7 +391,8 @@ void Simulation::stageContactForces() {
         in.wrel = wi;
         in.wall = &wall;
         out.moment.setZero();
-        law.compute(in, WH[k], out);
+        if (lin) lin->computeInline(in, WH[k], out);
+        else law.compute(in, WH[k], out);
         for (std::size_t e = 0; e < nEff; ++e) eff[e]->onContact(in, WH[k], out);
         const Vec3& F = out.force;
         const Vec3 tq = arm.cross(F) + out.moment;

@@ -12,31 +12,28 @@
 #include "grainlab/dem/tracking.h"
 #include "grainlab/packing/cubic.h"
 #include "grainlab/packing/hcp.h"
+#include "grainlab/packing/overlap_removal.h"
 #include "grainlab/packing/random_packing.h"
 #include "grainlab/packing/shape.h"
 
 namespace grainlab::dem {
 
+void correlateShearStrengths(Bonds& bonds, double tensileMean, double tensileSd, double shearMean, double shearSd) {
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    if (bonds.agglomerate[b] < 0) continue;
+    const double z = tensileSd > 0 ? (bonds.sigmaC[b] - tensileMean) / tensileSd : 0.0;
+    bonds.tauC[b] = std::max(shearMean + shearSd * z, 1e-6 * shearMean);
+  }
+}
+
 CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, const CrushOptions& o) {
   packing::Agglomerate scaled;
   double radiusScale = 1.0;
   if (o.removeOverlaps) {
-    // largest relative overlap δ/(ri + rj) over all pairs; r *= 1 − that leaves every pair at or
-    // beyond touching (O(N²), agglomerates have at most a few thousand spheres)
-    double f = 0;
-    for (std::size_t i = 0; i < a0.size(); ++i)
-      for (std::size_t j = i + 1; j < a0.size(); ++j) {
-        const double rs = a0.radii[i] + a0.radii[j];
-        const double ov = rs - (a0.centers[i] - a0.centers[j]).norm();
-        if (ov > 0) f = std::max(f, ov / rs);
-      }
-    if (f > 0) {
-      scaled = a0;
-      radiusScale = 1.0 - f * (1.0 + 1e-9);
-      for (double& r : scaled.radii) r *= radiusScale;
-    }
+    scaled = a0;
+    radiusScale = 1.0 - packing::removeSubSphereOverlaps(scaled, o.overlapPolicy);
   }
-  const packing::Agglomerate& a = radiusScale < 1.0 ? scaled : a0;
+  const packing::Agglomerate& a = o.removeOverlaps ? scaled : a0;
   if (a.size() == 0) throwValue({}, "agglomerate", "0 spheres", "empty agglomerate", "at least one sphere");
   if (!(o.platenVelocity > 0)) throwValue({}, "platen_velocity", fmt::format("{}", o.platenVelocity), "must be positive", "> 0 m/s");
   CrushResult r;
@@ -78,6 +75,9 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, con
   }
   assignAgglomerateStrengths(scene.bonds, m.get("bond.tensile_strength_mean"), m.get("bond.tensile_strength_sd"),
                              m.get("bond.shear_strength_mean"), m.get("bond.shear_strength_sd"), o.seed);
+  if (m.get("bond.correlated_strengths") > 0)
+    correlateShearStrengths(scene.bonds, m.get("bond.tensile_strength_mean"), m.get("bond.tensile_strength_sd"),
+                            m.get("bond.shear_strength_mean"), m.get("bond.shear_strength_sd"));
   auto wall = [&](Wall w) {
     w.friction = 0.0;
     const double kw = m.get("contact.wall_stiffness");
@@ -214,6 +214,7 @@ std::vector<CrushResult> crushStudy(const Model& m, const CrushStudyOptions& o) 
       packing::Agglomerate a = packing::packRandom(packing::sphereShape(0.5 * d), ro);
       CrushOptions co;
       co.removeOverlaps = true;
+      co.overlapPolicy = o.overlapPolicy;
       co.platenVelocity = o.platenVelocity;
       co.threads = o.threads;
       co.diameter = d;

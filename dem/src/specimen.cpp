@@ -10,6 +10,7 @@
 #include "grainlab/dem/bond_law.h"
 #include "grainlab/packing/bonds.h"
 #include "grainlab/packing/hcp.h"
+#include "grainlab/packing/overlap_removal.h"
 #include "grainlab/packing/random_packing.h"
 #include "grainlab/packing/specimen.h"
 #include "grainlab/packing/shape.h"
@@ -79,42 +80,8 @@ void appendAgglomerate(Specimen& sp, const packing::Agglomerate& a, std::int32_t
 }  // namespace
 
 double removeInitialOverlaps(packing::Agglomerate& a) {
-  const std::size_t n = a.size();
-  std::vector<double> r = a.radii;
-  // cell grid on the largest diameter: overlapping pairs are in neighbouring cells
-  double rmax = 0;
-  Vec3 lo = Vec3::Constant(1e300);
-  for (std::size_t i = 0; i < n; ++i) {
-    rmax = std::max(rmax, a.radii[i]);
-    lo = lo.cwiseMin(a.centers[i]);
-  }
-  if (n < 2 || !(rmax > 0)) return 0;
-  const double h = 2.0 * rmax;
-  auto cellOf = [&](const Vec3& p) {
-    return std::array<long, 3>{static_cast<long>((p.x() - lo.x()) / h), static_cast<long>((p.y() - lo.y()) / h),
-                               static_cast<long>((p.z() - lo.z()) / h)};
-  };
-  std::map<std::array<long, 3>, std::vector<std::size_t>> cells;
-  for (std::size_t i = 0; i < n; ++i) cells[cellOf(a.centers[i])].push_back(i);
-  double worst = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = cellOf(a.centers[i]);
-    for (long dx = -1; dx <= 1; ++dx)
-      for (long dy = -1; dy <= 1; ++dy)
-        for (long dz = -1; dz <= 1; ++dz) {
-          auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
-          if (it == cells.end()) continue;
-          for (std::size_t j : it->second) {
-            if (j == i) continue;
-            const double d = (a.centers[i] - a.centers[j]).norm();
-            const double s = a.radii[i] + a.radii[j];
-            if (d < s) r[i] = std::min(r[i], a.radii[i] * d / s);
-          }
-        }
-    worst = std::max(worst, 1.0 - r[i] / a.radii[i]);
-  }
-  a.radii = std::move(r);
-  return worst;
+  // the one overlap policy of grainlab (sphere-packing/overlap_removal.h), shared with crushing
+  return packing::removeSubSphereOverlaps(a, packing::OverlapRemoval::PerSphere);
 }
 
 namespace {

@@ -41,6 +41,8 @@ std::set<std::string> ColumnModel::supportsEffects() const {
   return {"wall_friction", "gravity", "viscous_damping", "hertz_contact"};
 }
 
+std::set<std::string> ColumnModel::faithfulEffects() const { return {"wall_friction", "gravity", "viscous_damping"}; }
+
 std::map<std::string, Simulator::ParamRange> ColumnModel::baselineParameters() const {
   return {
       {"normal_stiffness", {1e2, 1e8, 1e5, true, "N/m", "linear contact normal stiffness kn"}},

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <cstdlib>
 #include <limits>
 
 #include "grainlab/core/error.h"
@@ -52,7 +53,9 @@ struct Context {
     if (!ok) exhausted = true;
     return ok;
   }
+  std::vector<ModelState> history;  ///< every state simulated (or asked for) through misfits(), in order
   std::vector<MisfitResult> misfits(const std::vector<ModelState>& states, const MisfitOptions& mo) {
+    history.insert(history.end(), states.begin(), states.end());
     const int before = ev.simulations();
     const auto t0 = Clock::now();
     auto recs = ev.runMany(states);
@@ -185,27 +188,30 @@ double fromUnit(double u, const Bound& b) {
   return b.logScale ? std::exp(std::log(b.lo) + u * (std::log(b.hi) - std::log(b.lo))) : b.lo + u * (b.hi - b.lo);
 }
 
+/// Median recorded / simulated axial stress over the last 75 % of the strain range (1 when absent).
+double medianStressRatio(const Context& h, const ObservableSet& so) {
+  if (!h.recObs.count("axial_stress") || !so.count("axial_stress")) return 1.0;
+  const Observable& R = h.recObs.at("axial_stress");
+  const Observable& S = so.at("axial_stress");
+  std::vector<double> r;
+  for (std::size_t i = 0; i < R.y.size() && i < S.y.size(); ++i)
+    if (R.strain[i] > 0.25 * h.strainMax && S.y[i] > 0 && R.y[i] > 0) r.push_back(R.y[i] / S.y[i]);
+  if (r.empty()) return 1.0;
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return r[r.size() / 2];
+}
+
 /// High-fidelity fit: stiffness rescaled from one run (stresses of a strain-controlled test scale
 /// with the contact stiffness), then Levenberg–Marquardt with forward differences, each iteration's
 /// k perturbed runs and two trial steps (λ, 10λ) run in parallel.
 /// `reserveRuns`: new simulations that must stay affordable after each iteration (the budget guard
 /// keeps them for a later, more important fit).
 FitResult refineFit(Context& h, ModelState s, const std::vector<FitParam>& params, int iterations, double step,
-                    int reserveRuns = 0) {
+                    int reserveRuns = 0, bool rescale = true) {
   FitResult fr;
   for (auto& p : params) fr.fitted.push_back(p.name);
-  const double emax = h.strainMax;
-  auto stressRatio = [&](const ObservableSet& so) {
-    const Observable& R = h.recObs.at("axial_stress");
-    const Observable& S = so.at("axial_stress");
-    std::vector<double> r;
-    for (std::size_t i = 0; i < R.y.size(); ++i)
-      if (R.strain[i] > 0.25 * emax && S.y[i] > 0 && R.y[i] > 0) r.push_back(R.y[i] / S.y[i]);
-    if (r.empty()) return 1.0;
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    return r[r.size() / 2];
-  };
-  if (h.recObs.count("axial_stress")) {
+  auto stressRatio = [&](const ObservableSet& so) { return medianStressRatio(h, so); };
+  if (rescale && h.recObs.count("axial_stress")) {
     for (auto& p : params)
       if (isStiffness(p.name) && s.params.count(p.name)) {
         double ratio = stressRatio(h.observables(s));
@@ -288,11 +294,237 @@ FitResult refineFit(Context& h, ModelState s, const std::vector<FitParam>& param
   return fr;
 }
 
+
+/// Misfit on the held-out strain range of the state, among those already simulated with exactly
+/// `effects` switched on, that fits the training range best (no new simulations: cache hits only).
+/// Returns {held-out misfit, found}.
+std::pair<double, bool> heldOutFromHistory(Context& h, const std::set<std::string>& effects, const MisfitOptions& train,
+                                           const MisfitOptions& held) {
+  std::vector<ModelState> fam;
+  std::set<std::string> seen;
+  for (const auto& s : h.history)
+    if (s.effects == effects && seen.insert(s.key()).second) fam.push_back(s);
+  if (fam.empty()) return {0.0, false};
+  auto tm = h.misfits(fam, train);
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < tm.size(); ++i)
+    if (tm[i].total < tm[best].total) best = i;
+  return {h.misfit(fam[best], held).total, true};
+}
+
+struct DemScreenResult {
+  std::vector<CandidateScore> scores;  ///< every candidate looked at, best first
+  bool added = false;
+  MissingPhysics missing;
+  FitResult fit;
+  std::vector<FitParam> params;
+};
+
+/// DEM screening of the candidates the screening model cannot test, or cannot test faithfully
+/// (`skip`: those it can). Each candidate's first fitted parameter is probed at two values (hertz:
+/// one shear modulus, from the screening fit when known), all candidates' probes in one parallel
+/// batch; the best probe's stiffness is rescaled from its stress level (one more run, when it is off
+/// by > 5 %); a candidate that removes ≥ minPredictedGain of the misfit is fitted jointly
+/// (Levenberg–Marquardt, `demScreenIterations`) and kept by the same rule as everywhere: ΔBIC >
+/// threshold and the held-out range improves (held-out: among the runs of each model, the one that
+/// fits the training range best, i.e. the simulations already made are reused). At most one effect
+/// is added per call.
+DemScreenResult demScreen(Context& h, const FitResult& cur, const std::vector<FitParam>& curParams,
+                          const std::set<std::string>& skip, const std::map<std::string, double>& hints, const MisfitOptions& train,
+                          const MisfitOptions& held) {
+  DemScreenResult out;
+  const DiagnoseOptions& opt = h.opt;
+  const MisfitOptions full = opt.misfit;
+  struct Cand {
+    const EffectCandidate* e;
+    std::size_t score;
+    std::vector<std::size_t> probes;
+  };
+  std::vector<Cand> cands;
+  std::vector<ModelState> probes;
+  for (const auto& e : effectCandidates()) {
+    if (cur.state.effects.count(e.name) || skip.count(e.name)) continue;
+    CandidateScore sc;
+    sc.name = e.name;
+    if (!h.sim.supportsEffects().count(e.name)) {
+      sc.testable = false;
+      sc.reason = "DEM screening: not testable, " + h.sim.name() + " does not simulate it";
+    }
+    for (const auto& need : e.needs)
+      if (sc.testable && !h.use.count(need)) {
+        sc.testable = false;
+        sc.reason = "DEM screening: not testable, its signature needs the observable '" + need + "', which this recording lacks";
+      }
+    if (!sc.testable) {
+      out.scores.push_back(sc);
+      continue;
+    }
+    Cand c{&e, out.scores.size(), {}};
+    auto fp = effectFitParams(e);
+    const FitParam& p = fp.front();
+    std::vector<double> vals;
+    if (e.name == "hertz_contact") {
+      auto it = hints.find(p.name);
+      vals.push_back(std::clamp(it != hints.end() ? it->second : e.parameters.front().initial, p.bound.lo, p.bound.hi));
+    } else {
+      vals = {std::clamp(e.parameters.front().probe, p.bound.lo, p.bound.hi), 0.5 * (p.bound.lo + p.bound.hi)};
+    }
+    for (double v : vals) {
+      ModelState s = addEffect(cur.state, e);
+      s.params[p.name] = v;
+      c.probes.push_back(probes.size());
+      probes.push_back(s);
+    }
+    cands.push_back(c);
+    out.scores.push_back(sc);
+  }
+  if (cands.empty() || !h.affords(static_cast<int>(probes.size()))) {
+    for (auto& sc : out.scores)
+      if (sc.testable && sc.reason.empty()) sc.reason = "DEM screening: not run (time budget)";
+    return out;
+  }
+  auto pm = h.misfits(probes, full);
+  // stiffness rescale of each candidate's best probe: up to 3 rounds (one batch each) of
+  // stiffness × median(recorded / simulated axial stress), while that ratio is off by > 5 %
+  std::vector<ModelState> best(cands.size()), last(cands.size());
+  std::vector<MisfitResult> bestM(cands.size());
+  std::vector<std::string> stiffOf(cands.size());
+  std::vector<Bound> boundOf(cands.size());
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    std::size_t b = cands[k].probes.front();
+    for (std::size_t i : cands[k].probes)
+      if (pm[i].total < pm[b].total) b = i;
+    best[k] = last[k] = probes[b], bestM[k] = pm[b];
+    const bool hertz = best[k].effects.count("hertz_contact") > 0;
+    if (hertz) {
+      stiffOf[k] = "shear_modulus";
+      boundOf[k] = effectFitParams(*findEffect("hertz_contact")).front().bound;
+    } else {
+      for (const auto& fp : curParams)
+        if (isStiffness(fp.name)) {
+          stiffOf[k] = fp.name, boundOf[k] = fp.bound;
+          break;
+        }
+    }
+  }
+  for (int round = 0; round < 3; ++round) {
+    std::vector<ModelState> resc;
+    std::vector<std::size_t> rescOf;
+    for (std::size_t k = 0; k < cands.size(); ++k) {
+      if (stiffOf[k].empty() || !last[k].params.count(stiffOf[k])) continue;
+      double ratio = medianStressRatio(h, h.observables(last[k]));
+      if (std::abs(ratio - 1) < 0.05) continue;
+      ModelState r = last[k];
+      r.params[stiffOf[k]] = std::clamp(r.params[stiffOf[k]] * ratio, boundOf[k].lo, boundOf[k].hi);
+      if (r.params[stiffOf[k]] == last[k].params[stiffOf[k]]) continue;  // at its bound
+      resc.push_back(r);
+      rescOf.push_back(k);
+    }
+    if (resc.empty() || !h.affords(static_cast<int>(resc.size()))) break;
+    auto rm = h.misfits(resc, full);
+    for (std::size_t i = 0; i < resc.size(); ++i) {
+      last[rescOf[i]] = resc[i];
+      if (rm[i].total < bestM[rescOf[i]].total) best[rescOf[i]] = resc[i], bestM[rescOf[i]] = rm[i];
+    }
+  }
+  std::vector<std::size_t> order(cands.size());
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    order[k] = k;
+    CandidateScore& sc = out.scores[cands[k].score];
+    const EffectCandidate& e = *cands[k].e;
+    sc.predictedGain = std::max(0.0, 1.0 - bestM[k].total / std::max(cur.misfit.total, 1e-300));
+    const std::string pn = effectFitParams(e).front().name;
+    sc.fittedParameters[pn] = best[k].params[pn];
+    std::string bestObs;
+    double bestDrop = 0;
+    for (const auto& [n, o] : cur.misfit.per) {
+      if (!bestM[k].per.count(n) || o.misfit <= 0) continue;
+      double drop = 1 - bestM[k].per.at(n).misfit / o.misfit;
+      if (drop > bestDrop) bestDrop = drop, bestObs = n;
+    }
+    sc.reason = fmt::format("DEM screening ({} probe run(s)): with {} = {} it removes {:.0f} % of the total misfit", cands[k].probes.size(),
+                            pn, fmtNum(best[k].params[pn]), 100 * sc.predictedGain);
+    if (!bestObs.empty()) sc.reason += fmt::format("; most on {} (−{:.0f} %)", bestObs, 100 * bestDrop);
+    if (sc.predictedGain < opt.minPredictedGain)
+      sc.reason += fmt::format("; below the {:.0f} % needed to try a fit", 100 * opt.minPredictedGain);
+    sc.reason += ". Signature: " + e.signature;
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return out.scores[cands[a].score].predictedGain > out.scores[cands[b].score].predictedGain; });
+  for (std::size_t k : order) {
+    CandidateScore& sc = out.scores[cands[k].score];
+    const EffectCandidate& e = *cands[k].e;
+    if (sc.predictedGain < opt.minPredictedGain) continue;
+    const bool hertz = e.name == "hertz_contact";
+    std::vector<FitParam> params;
+    for (const auto& fp : curParams)
+      if (!(hertz && isStiffness(fp.name))) params.push_back(fp);  // Hertz replaces the linear stiffness
+    for (auto& p : effectFitParams(e)) params.push_back(p);
+    const int runs = opt.demScreenIterations * static_cast<int>(params.size() + 2) + 1;
+    if (!h.affords(runs)) {
+      sc.reason += "; joint fit not run (time budget)";
+      continue;
+    }
+    sc.tried = true;
+    FitResult withE = refineFit(h, best[k], params, opt.demScreenIterations, opt.refineStep, 0, false);
+    auto ne = effectiveSizes(withE.misfit);
+    const double bBefore = bic(cur.misfit, ne, static_cast<int>(curParams.size()));
+    const double bAfter = bic(withE.misfit, ne, static_cast<int>(params.size()));
+    sc.deltaBic = bBefore - bAfter;
+    auto [hb, okB] = heldOutFromHistory(h, cur.state.effects, train, held);
+    auto [ha, okA] = heldOutFromHistory(h, withE.state.effects, train, held);
+    sc.heldOutBefore = hb, sc.heldOutAfter = ha;
+    sc.misfitBefore = cur.misfit.total, sc.misfitAfter = withE.misfit.total;
+    for (auto& p : effectFitParams(e)) sc.fittedParameters[p.name] = withE.state.params[p.name];
+    const bool bicOk = sc.deltaBic > opt.bicThreshold;
+    const bool heldOk = okA && okB && ha < opt.heldOutGain * hb;
+    sc.kept = bicOk && heldOk;
+    sc.selection = fmt::format(
+        "DEM screening with {}: ΔBIC = {:.1f} (threshold {:.0f}: {}); held-out misfit (strain > {:.3g}; of each model's runs, the one "
+        "fitting the rest best) {} -> {} (must fall below {:.0f} %: {}); {}",
+        h.sim.name(), sc.deltaBic, opt.bicThreshold, bicOk ? "passed" : "failed", train.strainMax, fmtNum(hb), fmtNum(ha),
+        100 * opt.heldOutGain, heldOk ? "passed" : "failed", sc.kept ? "kept" : "rejected");
+    if (!sc.kept) continue;
+    MissingPhysics mp;
+    mp.name = e.name;
+    for (auto& p : e.parameters) mp.parameters[p.name] = withE.state.params.count(p.name) ? withE.state.params.at(p.name) : p.initial;
+    for (auto& p : effectFitParams(e)) mp.sigma[p.name] = withE.sigma.count(p.name) ? withE.sigma.at(p.name) : std::numeric_limits<double>::infinity();
+    std::vector<std::string> ev;
+    for (const auto& m : locateMismatches(cur.misfit, opt.severityThreshold)) {
+      double before = cur.misfit.per.count(m.observable) ? cur.misfit.per.at(m.observable).misfit : 0;
+      double after = withE.misfit.per.count(m.observable) ? withE.misfit.per.at(m.observable).misfit : 0;
+      ev.push_back(describeMismatch(m) + fmt::format("; misfit on it {} -> {}", fmtNum(before), fmtNum(after)));
+      if (ev.size() >= 3) break;
+    }
+    mp.evidence = "Located mismatch (" + h.sim.name() + " baseline): ";
+    for (std::size_t i = 0; i < ev.size(); ++i) mp.evidence += (i ? "; " : "") + ev[i];
+    if (ev.empty()) mp.evidence += "none above the severity threshold, but the fit improves";
+    mp.evidence += ". " + sc.reason;
+    mp.misfitBefore = sc.misfitBefore;
+    mp.misfitAfter = sc.misfitAfter;
+    mp.selection = sc.selection;
+    out.missing = mp;
+    out.fit = withE;
+    out.params = params;
+    out.added = true;
+    break;
+  }
+  std::stable_sort(out.scores.begin(), out.scores.end(), [](const CandidateScore& a, const CandidateScore& b) {
+    if (a.testable != b.testable) return a.testable;
+    return a.predictedGain > b.predictedGain;
+  });
+  return out;
+}
+
 }  // namespace
 
 Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& model, const DiagnoseOptions& opt,
                    const Simulator* refine) {
   const auto t0 = Clock::now();
+  // an expensive forward model alone (the DEM for a triaxial test): no Nelder–Mead screening with it;
+  // its Levenberg–Marquardt baseline fit and DEM screening of every candidate do the work
+  const bool demOnly = refine == nullptr && sim.expensive();
+  if (demOnly) refine = &sim;
   Context c(rec, sim, opt);
   c.deadline = t0 + std::chrono::milliseconds(static_cast<long long>(opt.budgetMinutes * 60000.0));
   Diagnosis d;
@@ -330,6 +562,10 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
   ModelState start = model.state;
   for (const auto& [n, r] : sim.baselineParameters())
     if (!model.fixed.count(n) && !model.ranges.count(n)) start.params[n] = r.initial;
+  if (demOnly) {
+    d.baseline.state = start;
+    for (const auto& p : baseParams) d.baseline.fitted.push_back(p.name);
+  } else {
   d.baseline = fit(c, start, baseParams, full, opt.maxFitEvaluations, true);
   {  // a second start from a different stiffness decade guards against a poor local minimum
     ModelState alt = d.baseline.state;
@@ -341,6 +577,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
   }
   d.baselineObs = c.observables(d.baseline.state);
   d.mismatches = locateMismatches(d.baseline.misfit, opt.severityThreshold);
+  }
 
   // 2–3. greedy forward selection over the candidates
   FitResult current = d.baseline;
@@ -353,7 +590,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
     if (it != trainFits.end()) return it->second;
     return trainFits[key] = fit(c, s, p, train, opt.maxFitEvaluations / 2, false);
   };
-  for (int round = 0; round < opt.maxEffects && c.timeLeft(); ++round) {
+  for (int round = 0; !demOnly && round < opt.maxEffects && c.timeLeft(); ++round) {
     std::vector<CandidateScore> scores;
     std::vector<ModelState> probes;
     std::vector<std::pair<std::size_t, double>> probeOf;  // (candidate index in scores, value)
@@ -510,7 +747,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
     if (!added) break;
   }
   d.final = current;
-  d.finalObs = c.observables(d.final.state);
+  if (!demOnly) d.finalObs = c.observables(d.final.state);
 
   // 4. high-fidelity stage
   if (refine && c.timeLeft()) {
@@ -526,10 +763,14 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
     for (const auto& [n, o] : c.recObs)
       if (refine->predicts().count(n)) h.use.insert(n);
     rf.compared = h.use;
+    std::vector<FitParam> hbase;  // DEM baseline parameters fitted (stiffness; with the DEM alone also friction)
     try {
-      std::vector<FitParam> hbase;
       for (const auto& [name, r] : refine->baselineParameters())
-        if (isStiffness(name) && !model.fixed.count(name)) hbase.push_back({name, {r.lo, r.hi, r.logScale}});
+        if ((isStiffness(name) || demOnly || (opt.demFitFriction && name == "friction")) && !model.fixed.count(name)) {
+          Bound b{r.lo, r.hi, r.logScale};
+          if (auto it = model.ranges.find(name); it != model.ranges.end()) b = {it->second.first, it->second.second, r.logScale && it->second.first > 0};
+          hbase.push_back({name, b});
+        }
       ModelState b0 = d.baseline.state;
       for (const auto& [name, r] : refine->baselineParameters())
         if (!b0.params.count(name)) b0.params[name] = r.initial;
@@ -546,6 +787,31 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
       rf.baseline = refineFit(h, b0, hbase, opt.refineIterations, opt.refineStep, reserve);
       const bool baselineCut = h.exhausted;
       h.exhausted = false;  // a baseline cut short by the reserve is not an exhausted budget
+      // DEM chaos floor: the same baseline with its stiffness changed by 1e-4 (no physical change) gives
+      // a different packing history; per observable, s_o >= RMS(difference)/sqrt(2), so that residuals
+      // at the level of the DEM's own run-to-run variability are not read as evidence
+      if (opt.demChaosFloor && h.affords(1)) {
+        ModelState p = rf.baseline.state;
+        bool perturbed = false;
+        for (const auto& fp : hbase)
+          if (isStiffness(fp.name) && p.params.count(fp.name)) {
+            p.params[fp.name] *= 1 + 1e-4;
+            perturbed = true;
+            break;
+          }
+        if (perturbed) {
+          ObservableSet o0 = h.observables(rf.baseline.state), o1 = h.observables(p);
+          for (auto& [n, s] : h.scales) {
+            if (!o0.count(n) || !o1.count(n) || o0.at(n).y.size() != o1.at(n).y.size() || o0.at(n).y.empty()) continue;
+            double ss = 0;
+            for (std::size_t i = 0; i < o0.at(n).y.size(); ++i) ss += std::pow(o0.at(n).y[i] - o1.at(n).y[i], 2);
+            const double fl = std::sqrt(ss / o0.at(n).y.size() / 2);
+            rf.chaosScale[n] = fl;
+            s = std::max(s, fl);
+          }
+          rf.baseline.misfit = h.misfit(rf.baseline.state, full);
+        }
+      }
       rf.mismatches = locateMismatches(rf.baseline.misfit, opt.severityThreshold);
       rf.baselineObs = h.observables(rf.baseline.state);
       if (d.missing.empty()) {
@@ -561,10 +827,17 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
         auto ne = effectiveSizes(rf.final.misfit);
         rf.deltaBic = bic(rf.baseline.misfit, ne, static_cast<int>(hbase.size())) - bic(rf.final.misfit, ne, static_cast<int>(hfin.size()));
         rf.confirmed = rf.deltaBic > opt.bicThreshold;
+        if (rf.final.misfit.total > rf.baseline.misfit.total)  // nested model worse than its special case: the fit failed
+          rf.nestedFitFailed = true;
       }
       rf.finalObs = h.observables(rf.final.state);
       rf.completed = !h.exhausted;
       rf.note = rf.completed ? "completed" : "time budget ran out during the high-fidelity stage; values are those reached";
+      if (rf.nestedFitFailed)
+        rf.note += fmt::format("; the DEM fit with the screened effect(s) ended worse than the DEM baseline (misfit {} vs {}) although "
+                               "the baseline is its special case: the Levenberg–Marquardt steps did not converge (more "
+                               "refineIterations or budget needed), so the rejection is inconclusive",
+                               fmtNum(rf.final.misfit.total), fmtNum(rf.baseline.misfit.total));
       if (baselineCut)
         rf.note += "; the baseline re-fit stopped early to leave the budget to the effect's fit (its misfit may be overstated)";
     } catch (const Error& e) {
@@ -595,7 +868,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
       d.screeningFinal = d.final;
       d.screeningMismatches = d.mismatches;
       d.screeningCompared = d.compared;
-      d.simulator = rf.simulator + " (screening: " + d.screeningSimulator + ")";
+      d.simulator = demOnly ? rf.simulator : rf.simulator + " (screening: " + d.screeningSimulator + ")";
       d.baseline = rf.baseline;
       d.final = rf.final;
       d.mismatches = rf.mismatches;
@@ -606,6 +879,55 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
         if (!rf.compared.count(n)) nc.insert(n);
       d.compared = rf.compared;
       d.notCompared = nc;
+
+      // DEM screening of what the screening model cannot test faithfully (all candidates with the DEM alone)
+      const int maxDem = std::max(0, opt.maxEffects - static_cast<int>(d.missing.size()));
+      for (int round = 0; opt.demScreen && round < maxDem && h.timeLeft(); ++round) {
+        std::vector<FitParam> cp = hbase;
+        for (const auto& e : d.final.state.effects)
+          if (const EffectCandidate* ec = findEffect(e))
+            for (auto& p : effectFitParams(*ec)) cp.push_back(p);
+        if (d.final.state.effects.count("hertz_contact"))  // Hertz: its modulus is the stiffness
+          std::erase_if(cp, [](const FitParam& p) { return isStiffness(p.name) && p.name != "shear_modulus"; });
+        std::map<std::string, double> hints;
+        for (const auto& r : d.ranking)
+          for (const auto& [n, v] : r.fittedParameters) hints[n] = v;
+        const std::set<std::string> skip = demOnly ? std::set<std::string>{} : sim.faithfulEffects();
+        DemScreenResult ds = demScreen(h, d.final, cp, skip, hints, train, held);
+        if (round == 0) {
+          if (demOnly) {
+            d.ranking = ds.scores;
+          } else {
+            for (const auto& s : ds.scores) {
+              auto it = std::find_if(d.ranking.begin(), d.ranking.end(), [&](const CandidateScore& r) { return r.name == s.name; });
+              if (it == d.ranking.end()) {
+                d.ranking.push_back(s);
+              } else if (s.testable) {
+                std::string col = it->reason;
+                *it = s;
+                it->reason = s.reason + " [column screening: " + col + "]";
+              }
+            }
+            std::stable_sort(d.ranking.begin(), d.ranking.end(), [](const CandidateScore& a, const CandidateScore& b) {
+              if (a.kept != b.kept) return a.kept;
+              if (a.testable != b.testable) return a.testable;
+              return a.predictedGain > b.predictedGain;
+            });
+          }
+        }
+        d.rounds.push_back(ds.scores);
+        if (!ds.added) break;
+        d.missing.push_back(ds.missing);
+        d.final = ds.fit;
+        rf.final = ds.fit;
+        d.finalObs = rf.finalObs = h.observables(ds.fit.state);
+      }
+      rf.simulations = h.ev.simulations();
+      rf.seconds = std::chrono::duration<double>(Clock::now() - t1).count();
+      if (h.exhausted) {
+        rf.completed = false;
+        rf.note = "time budget ran out during the high-fidelity stage (DEM screening); values are those reached";
+      }
     }
   }
   d.runtimeSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -705,6 +1027,7 @@ Json diagnosisJson(const Diagnosis& d) {
                       {"mismatches", sm}};
     j["refinement"] = {{"simulator", d.refinement.simulator}, {"completed", d.refinement.completed}, {"note", d.refinement.note},
                        {"delta_bic", d.refinement.deltaBic}, {"confirmed", d.refinement.confirmed},
+                       {"chaos_scale", d.refinement.chaosScale},
                        {"simulations", d.refinement.simulations}, {"seconds", d.refinement.seconds}};
   }
   j["summary"] = d.summary;

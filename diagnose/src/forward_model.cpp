@@ -48,6 +48,7 @@ class DemSimulator final : public Simulator {
     for (const auto* e : dem::Registry::instance().entries(dem::PluginKind::Effect)) s.insert(e->name);
     return s;
   }
+  bool expensive() const override { return true; }
   std::map<std::string, ParamRange> baselineParameters() const override {
     std::map<std::string, ParamRange> p;
     if (mUsesModulus) p["contact_modulus"] = {1e6, 1e11, 1e8, true, "Pa", "contact modulus E, kn = 2E RaRb/(Ra+Rb)"};

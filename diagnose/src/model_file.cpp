@@ -29,7 +29,8 @@ UserModel parseModelToml(const std::string& text, const std::string& source) {
   };
   for (const auto& [key, v] : dm.values()) {
     if (!dm.given(key)) continue;
-    if (key.rfind("bond.", 0) == 0 || key.rfind("specimen.", 0) == 0) continue;  // agglomerate options: not fitted here
+    if (key.rfind("bond.", 0) == 0 || key.rfind("specimen.", 0) == 0 || key.rfind("membrane.", 0) == 0)
+      continue;  // agglomerate, specimen and (triaxial) membrane options: passed to the DEM, not fitted here
     const std::string n = name(key);
     if (v.isRange) {
       m.ranges[n] = {v.lo, v.hi};

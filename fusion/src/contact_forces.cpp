@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 
 #include "grainlab/core/error.h"
 
@@ -75,19 +76,38 @@ struct Admm {
         break;
       }
       if (it % 25 == 24) {
-        if (rn > 10 * sn) { rho *= 2; u /= 2; }
-        else if (sn > 10 * rn) { rho /= 2; u *= 2; }
+        // OSQP-style residual balancing on the normalised residuals (u is the scaled dual: y = rho u).
+        const double pn = rn / scale, dn = sn / std::max(rho * u.norm(), 1e-300 * rho);
+        const double factor = std::sqrt(pn / std::max(dn, 1e-300));
+        if (std::isfinite(factor) && (factor > 5 || factor < 0.2)) {
+          const double fc = std::clamp(factor, 1e-3, 1e3);
+          rho *= fc;
+          u /= fc;
+        }
       }
     }
     return it;
   }
 };
 
+/// Orthonormal basis of the null space of E (n columns of E; rank from a column-pivoted QR of Eᵀ).
+MatrixXd nullBasis(const MatrixXd& E, double rankTol) {
+  const int n = static_cast<int>(E.cols());
+  if (E.rows() == 0) return MatrixXd::Identity(n, n);
+  Eigen::ColPivHouseholderQR<MatrixXd> qr(E.transpose());
+  qr.setThreshold(std::max(rankTol, 1e-14) * 1e2);
+  const int r = static_cast<int>(qr.rank());
+  const MatrixXd Q = qr.householderQ();
+  return Q.rightCols(n - r);
+}
+
 /// Active-set polish of a cone-feasible z: interior contacts keep 3 free components, sliding ones
-/// 1 (magnitude along their cone-surface direction), apex ones 0; the reduced least squares is solved
-/// by its minimum-norm solution. Returns false when the polished point leaves the cones.
-bool polish(const MatrixXd& A, const VectorXd& b, const std::vector<ForceContact>& contacts, double mu,
-            const VectorXd& z, VectorXd& out, std::vector<std::uint8_t>& activeIdent, double rankTol, double identTol) {
+/// 1 (magnitude along their cone-surface direction), apex ones 0; the reduced least squares (subject
+/// to E f = 0 when E is given) is solved by its minimum-norm solution. Returns false when the polished
+/// point leaves the cones.
+bool polish(const MatrixXd& A, const VectorXd& b, const MatrixXd* E, const MatrixXd& As,
+            const std::vector<ForceContact>& contacts, double mu, const VectorXd& z, VectorXd& out,
+            std::vector<std::uint8_t>& activeIdent, double rankTol, double identTol) {
   const int C = static_cast<int>(contacts.size()), n = 3 * C;
   const double scale = std::max(z.cwiseAbs().maxCoeff(), 1e-300);
   std::vector<int> kind(C);  // 0 apex, 1 sliding, 3 interior
@@ -104,32 +124,36 @@ bool polish(const MatrixXd& A, const VectorXd& b, const std::vector<ForceContact
   }
   MatrixXd P = MatrixXd::Zero(n, k);
   int col = 0;
-  std::vector<int> first(C);
   for (int c = 0; c < C; ++c) {
-    first[c] = col;
     if (kind[c] == 3) { P.block<3, 3>(3 * c, col) = Mat3::Identity(); col += 3; }
     else if (kind[c] == 1) { P.block<3, 1>(3 * c, col) = dir[c]; col += 1; }
   }
   if (k == 0) { out = z; activeIdent.assign(C, 1); return true; }
-  const MatrixXd AP = A * P;
+  const MatrixXd PN = E ? MatrixXd(P * nullBasis(*E * P, rankTol)) : P;  // admissible reduced directions
+  if (PN.cols() == 0) { out = VectorXd::Zero(n); activeIdent.assign(C, 1); return true; }
+  const MatrixXd AP = A * PN;
   Eigen::SelfAdjointEigenSolver<MatrixXd> eig(AP.transpose() * AP);
   if (eig.info() != Eigen::Success) return false;
   const VectorXd& lam = eig.eigenvalues();
   const MatrixXd& V = eig.eigenvectors();
   const double tol = rankTol * std::max(lam.maxCoeff(), 1e-300);
   VectorXd rhs = V.transpose() * (AP.transpose() * b);
+  for (int i = 0; i < rhs.size(); ++i) rhs[i] = lam[i] > tol ? rhs[i] / lam[i] : 0.0;
+  out = PN * (V * rhs);
+  // Structural identifiability in the reduced problem.
+  const MatrixXd SP = As * PN;
+  Eigen::SelfAdjointEigenSolver<MatrixXd> es(SP.transpose() * SP);
+  const double tolS = rankTol * std::max(es.eigenvalues().maxCoeff(), 1e-300);
   std::vector<int> nullCols;
-  for (int i = 0; i < k; ++i) {
-    if (lam[i] > tol) rhs[i] /= lam[i];
-    else { rhs[i] = 0; nullCols.push_back(i); }
-  }
-  out = P * (V * rhs);
+  for (int i = 0; i < es.eigenvalues().size(); ++i)
+    if (es.eigenvalues()[i] <= tolS) nullCols.push_back(i);
+  MatrixXd Zr(n, nullCols.size());
+  for (std::size_t i = 0; i < nullCols.size(); ++i) Zr.col(i) = PN * es.eigenvectors().col(nullCols[i]);
   activeIdent.assign(C, 1);
   for (int c = 0; c < C; ++c) {
-    double m = 0;
-    for (int d = 0; d < kind[c]; ++d)
-      for (int i : nullCols) m = std::max(m, std::abs(V(first[c] + d, i)));
-    activeIdent[c] = m <= identTol ? 1 : 0;
+    double mm = 0;
+    for (int d = 0; d < 3; ++d) mm = std::max(mm, Zr.row(3 * c + d).norm());
+    activeIdent[c] = mm <= identTol ? 1 : 0;
     const Vec3 f = out.segment<3>(3 * c);
     if ((projectCone(f, contacts[c].normal, mu) - f).norm() > 1e-6 * scale) return false;
     if (kind[c] == 1 && f.dot(dir[c]) < 0) return false;
@@ -242,6 +266,10 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
   const int n = 3 * C;
   MatrixXd A = MatrixXd::Zero(rows, n);
   VectorXd b = VectorXd::Zero(rows);
+  // Structural copy of the rows in force units (stress rows x V/R, moment rows / R, load rows
+  // unweighted): its null space says which forces the equations determine whatever the noise levels.
+  MatrixXd As = MatrixXd::Zero(rows, n);
+  std::vector<char> isBalance(rows, 0);
   std::vector<std::vector<std::pair<int, int>>> incident(G);  // (contact, sign)
   for (int c = 0; c < C; ++c) {
     incident[contacts[c].a].push_back({c, +1});
@@ -268,16 +296,25 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
         fail("covariance", "grain " + std::to_string(g), "stress covariance is not positive definite",
              "a symmetric positive-definite 6x6 matrix (or zero)");
       A.block(row, 0, 6, n) = llt.matrixL().solve(S);
+      As.block(row, 0, 6, n) = S * (gr.volume / radius[g]);
       b.segment<6>(row) = llt.matrixL().solve(gr.stress);
       row += 6;
     }
     if (o.forceBalance) {
-      for (auto [c, s] : incident[g]) A.block<3, 3>(row, 3 * c) += (s / balSigma) * Mat3::Identity();
+      for (auto [c, s] : incident[g]) {
+        A.block<3, 3>(row, 3 * c) += (s / balSigma) * Mat3::Identity();
+        As.block<3, 3>(row, 3 * c) += s * Mat3::Identity();
+      }
+      for (int d = 0; d < 3; ++d) isBalance[row + d] = 1;
       row += 3;
     }
     if (o.momentBalance) {
       const double ms = balSigma * radius[g];
-      for (auto [c, s] : incident[g]) A.block<3, 3>(row, 3 * c) += (s / ms) * skew(contacts[c].point - gr.centroid);
+      for (auto [c, s] : incident[g]) {
+        A.block<3, 3>(row, 3 * c) += (s / ms) * skew(contacts[c].point - gr.centroid);
+        As.block<3, 3>(row, 3 * c) += (s / radius[g]) * skew(contacts[c].point - gr.centroid);
+      }
+      for (int d = 0; d < 3; ++d) isBalance[row + d] = 1;
       row += 3;
     }
   }
@@ -287,7 +324,10 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     bool any = false;
     for (int c = 0; c < C; ++c)
       if (contacts[c].b < 0 && contacts[c].boundary == l.boundary) {
-        for (int d = 0; d < 3; ++d) A(row + d, 3 * c + d) -= 1.0 / l.sigma[d];
+        for (int d = 0; d < 3; ++d) {
+          A(row + d, 3 * c + d) -= 1.0 / l.sigma[d];
+          As(row + d, 3 * c + d) -= 1.0;
+        }
         any = true;
       }
     if (!any) fail("boundary load", std::to_string(l.boundary), "no contact lies on this boundary", "contacts with that boundary index");
@@ -298,30 +338,64 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
   ForceSolution sol;
   sol.equations = rows;
   sol.unknowns = n;
-  sol.balanceSigma = balSigma;
-  const MatrixXd N = A.transpose() * A;
-  Eigen::SelfAdjointEigenSolver<MatrixXd> eig(N);
-  if (eig.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "contact forces: eigendecomposition failed");
-  VectorXd lam = eig.eigenvalues();
-  const MatrixXd& V = eig.eigenvectors();
-  const double lmax = std::max(lam.maxCoeff(), 1e-300);
-  const double tol = o.rankTolerance * lmax;
-  // Weak Gaussian prior f ~ N(0, (priorRelativeSigma F0)^2 I): regularises the null space only.
+  sol.balanceSigma = o.exactBalance ? 0.0 : balSigma;
+  // Weak Gaussian prior f ~ N(0, (priorRelativeSigma F0)^2 I): regularises weak directions only.
   const double eps = o.priorRelativeSigma > 0 ? 1.0 / (o.priorRelativeSigma * o.priorRelativeSigma * F0 * F0) : 0.0;
-  VectorXd inv(n);
-  std::vector<int> nullCols;
-  for (int i = 0; i < n; ++i) {
-    if (lam[i] <= tol) { nullCols.push_back(i); lam[i] = std::max(lam[i], 0.0); }
-    lam[i] += eps;
-    inv[i] = lam[i] > 0 && (eps > 0 || lam[i] > tol) ? 1.0 / lam[i] : 0.0;
+  // Data rows (D, b_D): everything, or only the non-balance rows when balance is exact (E f = 0).
+  const bool exact = o.exactBalance && (o.forceBalance || o.momentBalance);
+  std::vector<int> dataRows, balRows;
+  for (int i = 0; i < rows; ++i) (exact && isBalance[i] ? balRows : dataRows).push_back(i);
+  MatrixXd D(dataRows.size(), n), Ds(dataRows.size(), n);
+  VectorXd bD(dataRows.size());
+  for (std::size_t i = 0; i < dataRows.size(); ++i) {
+    D.row(i) = A.row(dataRows[i]);
+    Ds.row(i) = As.row(dataRows[i]);
+    bD[i] = b[dataRows[i]];
   }
-  sol.nullity = static_cast<int>(nullCols.size());
+  MatrixXd E(balRows.size(), n);
+  for (std::size_t i = 0; i < balRows.size(); ++i) E.row(i) = As.row(balRows[i]);
+  // Basis N of the admissible subspace (null space of E; identity without exact balance).
+  MatrixXd N;
+  if (exact) N = nullBasis(E, o.rankTolerance);
+  else N = MatrixXd::Identity(n, n);
+  const int m = static_cast<int>(N.cols());
+  // Eigenbasis of the reduced normal matrix Nᵀ DᵀD N: V = N Q (n × m, orthonormal), lam (+ prior).
+  VectorXd lam;
+  MatrixXd V;
+  {
+    const MatrixXd DN = D * N;
+    Eigen::SelfAdjointEigenSolver<MatrixXd> eig(DN.transpose() * DN);
+    if (eig.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "contact forces: eigendecomposition failed");
+    lam = eig.eigenvalues();
+    V = N * eig.eigenvectors();
+  }
+  // Structural null space (identifiability) within the admissible subspace.
+  MatrixXd Z;
+  {
+    const MatrixXd SN = Ds * N;
+    Eigen::SelfAdjointEigenSolver<MatrixXd> eig(SN.transpose() * SN);
+    if (eig.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "contact forces: eigendecomposition failed");
+    const VectorXd& ls = eig.eigenvalues();
+    const double tolS = o.rankTolerance * std::max(ls.maxCoeff(), 1e-300);
+    std::vector<int> nullCols;
+    for (int i = 0; i < m; ++i)
+      if (ls[i] <= tolS) nullCols.push_back(i);
+    Z.resize(n, nullCols.size());
+    for (std::size_t k = 0; k < nullCols.size(); ++k) Z.col(k) = N * eig.eigenvectors().col(nullCols[k]);
+  }
+  const double lmax = std::max(lam.maxCoeff(), 1e-300);
+  VectorXd inv(m);
+  for (int i = 0; i < m; ++i) {
+    lam[i] = std::max(lam[i], 0.0) + eps;
+    inv[i] = lam[i] > o.rankTolerance * lmax || (eps > 0 && lam[i] > 0) ? 1.0 / lam[i] : 0.0;
+  }
+  sol.nullity = static_cast<int>(Z.cols());
   sol.rank = n - sol.nullity;
-  const VectorXd Atb = A.transpose() * b;
+  const VectorXd Atb = D.transpose() * bD;
   VectorXd xls = V * (inv.asDiagonal() * (V.transpose() * Atb));
 
   VectorXd f = xls;
-  double rho = std::max(lam.sum() / n, 1e-300);
+  double rho = std::max(lam.sum() / std::max(m, 1), 1e-300);
   VectorXd zStar, uStar;
   const Admm admm{&V, &lam, &contacts, o.friction, std::max(1, o.maxIterations), o.tolerance};
   if (o.cone) {
@@ -335,8 +409,9 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     uStar = u;
     VectorXd fp;
     std::vector<std::uint8_t> ai;
-    if (o.polish && polish(A, b, contacts, o.friction, z, fp, ai, o.rankTolerance, o.identifiabilityTolerance) &&
-        (A * fp - b).squaredNorm() <= (A * z - b).squaredNorm() * (1 + 1e-9)) {
+    const double objZ = (D * z - bD).squaredNorm() + eps * z.squaredNorm();
+    if (o.polish && polish(D, bD, exact ? &E : nullptr, Ds, contacts, o.friction, z, fp, ai, o.rankTolerance, o.identifiabilityTolerance) &&
+        (D * fp - bD).squaredNorm() + eps * fp.squaredNorm() <= objZ * (1 + 1e-6) + 1e-9 * bD.squaredNorm()) {
       f = fp;
       sol.polished = true;
       sol.activeSetIdentifiable = ai;
@@ -354,10 +429,10 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
   sol.nullFraction.resize(C);
   sol.normalNullFraction.resize(C);
   sol.normalIdentifiable.resize(C);
-  MatrixXd Vr(n, n);
+  MatrixXd Vr(n, m);
   {
     int k = 0;
-    for (int i = 0; i < n; ++i)
+    for (int i = 0; i < m; ++i)
       if (inv[i] > 0) Vr.col(k++) = V.col(i) * std::sqrt(inv[i]);
     Vr.conservativeResize(n, k);
   }
@@ -372,22 +447,13 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     sol.forceSigma[c] = cov.diagonal().cwiseMax(0).cwiseSqrt();
     sol.normalForceSigma[c] = std::sqrt(std::max(0.0, nrm.dot(cov * nrm)));
     double nf = 0;
-    for (int d = 0; d < 3; ++d) {
-      double s2 = 0;
-      for (int i : nullCols) s2 += V(3 * c + d, i) * V(3 * c + d, i);
-      nf = std::max(nf, std::sqrt(s2));
-    }
+    for (int d = 0; d < 3; ++d) nf = std::max(nf, Z.row(3 * c + d).norm());
     sol.nullFraction[c] = nf;
-    double nn2 = 0;
-    for (int i : nullCols) {
-      const double pr = nrm.dot(V.block<3, 1>(3 * c, i));
-      nn2 += pr * pr;
-    }
-    sol.normalNullFraction[c] = std::sqrt(nn2);
+    sol.normalNullFraction[c] = (nrm.transpose() * Z.middleRows(3 * c, 3)).norm();
     sol.normalIdentifiable[c] = sol.normalNullFraction[c] <= o.identifiabilityTolerance ? 1 : 0;
     sol.identifiable[c] = nf <= o.identifiabilityTolerance ? 1 : 0;
   }
-  sol.chi2 = (A * f - b).squaredNorm();
+  sol.chi2 = (D * f - bD).squaredNorm();
   const std::vector<Vector6d> fit = loveWeberStress(grains, contacts, sol.force);
   sol.stressResidual.assign(G, Vector6d::Zero());
   sol.forceImbalance.assign(G, Vec3::Zero());
@@ -405,9 +471,9 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     std::normal_distribution<double> nd(0.0, 1.0);
     std::vector<double> sN(C, 0), sN2(C, 0), sM(C, 0), sM2(C, 0);
     for (int k = 0; k < o.bootstrap; ++k) {
-      VectorXd bb = b;
-      for (int i = 0; i < rows; ++i) bb[i] += nd(rng);  // whitened rows have unit noise
-      const VectorXd Atbb = A.transpose() * bb;
+      VectorXd bb = bD;
+      for (int i = 0; i < bb.size(); ++i) bb[i] += nd(rng);  // whitened rows have unit noise
+      const VectorXd Atbb = D.transpose() * bb;
       VectorXd fb;
       if (o.cone) {
         VectorXd z = zStar, u = uStar;

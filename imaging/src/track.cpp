@@ -64,7 +64,8 @@ double atZero(const Image& im, const Vec3& p) {
 /// Rigid Gauss-Newton registration: finds R, tr minimising sum_s w(r_s) r_s^2 with
 /// r_s = I1(R (x_s - cen) + cen + tr) - v0_s (Tukey biweights when `robust`). Returns the RMS residual.
 double registerRigid(const std::vector<Vec3>& xs, const std::vector<double>& v0, const Image& I1, const Vec3& cen, Mat3& R,
-                     Vec3& tr, int iterations, bool robust, Eigen::Vector2d* sigma = nullptr, double kappa = 1.0) {
+                     Vec3& tr, int iterations, bool robust, Eigen::Vector2d* sigma = nullptr, double kappa = 1.0,
+                     double tolRot = 1e-5, double tolTrans = 1e-4) {
   double lastRms = 0;
   if (xs.empty()) return 0;
   std::vector<double> res(xs.size()), ab(xs.size());
@@ -108,9 +109,87 @@ double registerRigid(const std::vector<Vec3>& xs, const std::vector<double>& v0,
     if (step.tail<3>().norm() > 2.0) step *= 2.0 / step.tail<3>().norm();
     R = expRot(step.head<3>()) * R;
     tr += step.tail<3>();
-    if (step.head<3>().norm() < 1e-5 && step.tail<3>().norm() < 1e-4) break;
+    if (step.head<3>().norm() < tolRot && step.tail<3>().norm() < tolTrans) break;
   }
   return lastRms;
+}
+
+/// Inverse-compositional rigid Gauss-Newton (Baker & Matthews): the Jacobian J_s = [v_s x g_s, g_s]
+/// (g_s the template gradient at sample x_s, v_s = x_s - cen) is fixed, so each iteration costs one
+/// interpolation per sample. Finds W(x) = R (x - cen) + cen + tr with E(W x_s) ~ m_s, Tukey
+/// biweights when `robust`. Returns the RMS residual; `cov` (optional) gets kappa s^2 H^-1.
+double registerInverseCompositional(const std::vector<Vec3>& xs, const std::vector<double>& m,
+                                    const std::vector<Eigen::Matrix<double, 6, 1>>& J, const Image& E, const Vec3& cen,
+                                    Mat3& R, Vec3& tr, int iterations, bool robust, Eigen::Matrix<double, 6, 6>* cov,
+                                    double kappa) {
+  const std::size_t ns = xs.size();
+  if (ns == 0) return 0;
+  std::vector<double> r(ns), ab(ns);
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  double wss = 0, ws = 0, ss = 0;
+  for (int it = 0; it < iterations; ++it) {
+    for (std::size_t s = 0; s < ns; ++s) r[s] = E.at(R * (xs[s] - cen) + cen + tr) - m[s];
+    for (std::size_t s = 0; s < ns; ++s) ab[s] = std::abs(r[s]);
+    std::nth_element(ab.begin(), ab.begin() + ns / 2, ab.end());
+    const double cT = robust ? std::max(1e-9, 4.685 * 1.4826 * ab[ns / 2]) : 1e300;
+    H.setZero();
+    Eigen::Matrix<double, 6, 1> gv = Eigen::Matrix<double, 6, 1>::Zero();
+    wss = ws = ss = 0;
+    for (std::size_t s = 0; s < ns; ++s) {
+      const double u = r[s] / cT;
+      ss += r[s] * r[s];
+      if (std::abs(u) >= 1) continue;
+      const double w = (1 - u * u) * (1 - u * u);
+      H.selfadjointView<Eigen::Lower>().rankUpdate(J[s], w);
+      gv += w * J[s] * r[s];
+      wss += w * r[s] * r[s];
+      ws += w;
+    }
+    H.triangularView<Eigen::StrictlyUpper>() = H.transpose();
+    H.diagonal() *= 1.0 + 1e-9;
+    const Eigen::Matrix<double, 6, 1> step = H.ldlt().solve(gv);
+    if (!step.allFinite()) break;
+    // W <- W o W_delta^-1: R <- R R_d^T, t <- t - R R_d^T delta
+    R = R * expRot(step.head<3>()).transpose();
+    tr -= R * step.tail<3>();
+    if (step.head<3>().norm() < 1e-6 && step.tail<3>().norm() < 1e-5) break;
+  }
+  if (cov && ws > 0) *cov = H.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity()) * (kappa * wss / ws);
+  return std::sqrt(ss / double(ns));
+}
+
+/// Sample mask of grain `id` over the box [lo, hi]: its own voxels and the pore voxels within a
+/// Chebyshev distance of 2 voxels of them (inside the box), by a separable max filter (index
+/// (i - lo.x) + dx ((j - lo.y) + dy (k - lo.z))).
+std::vector<std::uint8_t> shellMask(const LabelVolume& L, int id, const Vec3i& lo, const Vec3i& hi) {
+  const Vec3i d = hi - lo + Vec3i::Ones();
+  const std::size_t n = static_cast<std::size_t>(d.x()) * d.y() * d.z();
+  std::vector<std::uint8_t> own(n), dil(n), tmp(n);
+  auto at = [&](int i, int j, int k) { return static_cast<std::size_t>(i) + d.x() * (static_cast<std::size_t>(j) + static_cast<std::size_t>(d.y()) * k); };
+  for (int k = 0; k < d.z(); ++k)
+    for (int j = 0; j < d.y(); ++j)
+      for (int i = 0; i < d.x(); ++i) own[at(i, j, k)] = L(lo.x() + i, lo.y() + j, lo.z() + k) == id;
+  dil = own;
+  for (int axis = 0; axis < 3; ++axis) {
+    tmp = dil;
+    for (int k = 0; k < d.z(); ++k)
+      for (int j = 0; j < d.y(); ++j)
+        for (int i = 0; i < d.x(); ++i) {
+          if (dil[at(i, j, k)]) continue;
+          const int c = axis == 0 ? i : axis == 1 ? j : k, m = d[axis];
+          for (int q = std::max(0, c - 2); q <= std::min(m - 1, c + 2); ++q) {
+            const std::size_t idx = axis == 0 ? at(q, j, k) : axis == 1 ? at(i, q, k) : at(i, j, q);
+            if (tmp[idx]) { dil[at(i, j, k)] = 1; break; }
+          }
+        }
+  }
+  for (int k = 0; k < d.z(); ++k)
+    for (int j = 0; j < d.y(); ++j)
+      for (int i = 0; i < d.x(); ++i) {
+        const std::size_t idx = at(i, j, k);
+        dil[idx] = own[idx] || (dil[idx] && L(lo.x() + i, lo.y() + j, lo.z() + k) == 0);
+      }
+  return dil;
 }
 
 /// Smoothed indicator of label `id` in its bounding box padded by `pad`.
@@ -153,16 +232,17 @@ bool axesReliable(const GrainRecord& g, double minGap) {
 /// their current motions. All grains are updated together (Jacobi) `jointIterations` times. With
 /// neighbourShareMin > 0 the samples below that share are dropped instead (masking).
 void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, const std::vector<Vec3>& c0,
-                     const std::vector<int>& m0, const Volume<float>& s0, const Volume<float>& s1, const TrackOptions& o,
-                     TrackResult& res) {
+                     const std::vector<int>& m0, const Volume<float>& s0, const Volume<float>& s1, double dataSigma,
+                     const TrackOptions& o, TrackResult& res) {
   const double h = L0.voxelSize();
-  const double pore = phaseLevels(s0, L0).first;
+  const auto levels = phaseLevels(s0, L0);
+  const double pore = levels.first, contrast = levels.second - levels.first;
   if (!std::isfinite(pore)) return;  // no pore interior (grains fill the volume): keep the first pass
   const int n = static_cast<int>(g0.size());
   const int cpad = static_cast<int>(std::ceil(3.0 * o.partitionSigma)) + 1;
   const double shareMin = o.neighbourShareMin;
   const bool mask = shareMin > 0;
-  const double kappa = std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, o.registrationSigma), 3);
+  const double kappa = std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, dataSigma), 3);
   // blurred "any grain" indicator, and each grain's own grey contribution c_n in its padded box
   Volume<float> any(L0.nx(), L0.ny(), L0.nz(), 1.0, Vec3::Zero(), 0.f);
   for (std::size_t v = 0; v < L0.size(); ++v) any[v] = L0[v] > 0 ? 1.f : 0.f;
@@ -194,19 +274,12 @@ void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, 
       const Vec3i hi = (g0[a].bboxMax + Vec3i::Constant(2)).cwiseMin(L0.dims() - Vec3i::Ones());
       std::vector<Vec3> xs;
       std::vector<double> v0;
+      const std::vector<std::uint8_t> inShell = shellMask(L0, g0[a].id, lo, hi);
+      std::size_t cell = 0;
       for (int k = lo.z(); k <= hi.z(); ++k)
         for (int j = lo.y(); j <= hi.y(); ++j)
           for (int i = lo.x(); i <= hi.x(); ++i) {
-            const std::int32_t l = L0(i, j, k);
-            if (l != g0[a].id) {
-              if (l != 0) continue;
-              bool near = false;
-              for (int c = std::max(lo.z(), k - 2); c <= std::min(hi.z(), k + 2) && !near; ++c)
-                for (int bb = std::max(lo.y(), j - 2); bb <= std::min(hi.y(), j + 2) && !near; ++bb)
-                  for (int aa = std::max(lo.x(), i - 2); aa <= std::min(hi.x(), i + 2); ++aa)
-                    if (L0(aa, bb, c) == g0[a].id) { near = true; break; }
-              if (!near) continue;
-            }
+            if (!inShell[cell++]) continue;
             const double w = any(i, j, k);
             const double share = w > 1e-3 ? std::min(1.0, atZero(C[a], Vec3(i, j, k)) / w) : 1.0;
             if (mask && share < shareMin) continue;
@@ -267,7 +340,50 @@ void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, 
       Mat3 Ra = R[a];
       Vec3 Ta = T[a];
       Eigen::Vector2d sg(0, 0);
-      const double rms = registerRigid(xs, v0, I1, cen, Ra, Ta, o.registrationIterations, o.robust, &sg, kappa);
+      double rms = 0;
+      if (o.jointInverseCompositional) {
+        // template gradient by central differences of the template function on the scan-0 grid
+        auto tpl = [&](int i, int j, int k) {
+          i = std::clamp(i, 0, L0.nx() - 1);
+          j = std::clamp(j, 0, L0.ny() - 1);
+          k = std::clamp(k, 0, L0.nz() - 1);
+          if (mask) return double(s0(i, j, k));
+          const double w = any(i, j, k);
+          const double share = w > 1e-3 ? std::min(1.0, atZero(C[a], Vec3(i, j, k)) / w) : 1.0;
+          return pore + (s0(i, j, k) - pore) * share;
+        };
+        std::vector<Eigen::Matrix<double, 6, 1>> J;
+        std::size_t kept = 0;
+        for (std::size_t q = 0; q < xs.size(); ++q) {
+          const int i = int(xs[q].x()), j = int(xs[q].y()), k = int(xs[q].z());
+          Vec3 g;
+          if (o.jointModelJacobian) {  // gradient of the template's noise-free model pore + contrast B_a
+            auto B = [&](int di, int dj, int dk) { return atZero(C[a], Vec3(i + di, j + dj, k + dk)); };
+            g = 0.5 * contrast * Vec3(B(1, 0, 0) - B(-1, 0, 0), B(0, 1, 0) - B(0, -1, 0), B(0, 0, 1) - B(0, 0, -1));
+          } else {
+            g = Vec3(0.5 * (tpl(i + 1, j, k) - tpl(i - 1, j, k)), 0.5 * (tpl(i, j + 1, k) - tpl(i, j - 1, k)),
+                     0.5 * (tpl(i, j, k + 1) - tpl(i, j, k - 1)));
+          }
+          if (g.norm() < o.jointGradientMin * std::abs(contrast)) continue;
+          Eigen::Matrix<double, 6, 1> Jq;
+          Jq.head<3>() = (xs[q] - cen).cross(g);
+          Jq.tail<3>() = g;
+          J.push_back(Jq);
+          xs[kept] = xs[q];
+          v0[kept] = v0[q];
+          ++kept;
+        }
+        xs.resize(kept);
+        v0.resize(kept);
+        Eigen::Matrix<double, 6, 6> cv = Eigen::Matrix<double, 6, 6>::Zero();
+        rms = registerInverseCompositional(xs, v0, J, I1, cen, Ra, Ta, o.registrationIterations, o.robust, &cv, kappa);
+        Eigen::SelfAdjointEigenSolver<Mat3> er(cv.topLeftCorner<3, 3>()), et(cv.bottomRightCorner<3, 3>());
+        sg[0] = std::sqrt(std::max(0.0, er.eigenvalues().maxCoeff()));
+        sg[1] = std::sqrt(std::max(0.0, et.eigenvalues().maxCoeff()));
+      } else {
+        rms = registerRigid(xs, v0, I1, cen, Ra, Ta, o.registrationIterations, o.robust, &sg, kappa,
+                                 o.convergenceRotation, o.convergenceTranslation);
+      }
       Rn[a] = Ra;
       Tn[a] = Ta;
       res.tracks[a].residual = rms;
@@ -283,6 +399,147 @@ void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, 
     t.translation = T[a] * h;
     t.rotation = Quat(R[a]).normalized();
     t.rotationDeg = Eigen::AngleAxisd(t.rotation).angle() * 180.0 / kPi;
+  }
+}
+
+/// Model-based refinement (TrackOptions::modelSweeps; a measured variant, off by default). The noise-free model of grain a is
+/// M_a(x) = c B_a(x) (c = grain - pore contrast, B_a its blurred label indicator of scan 0, in its
+/// scan-0 frame). In scan k the grain is registered by inverse-compositional Gauss-Newton:
+/// minimise sum_x rho(E_k(W_k x) - M_a(x)), E_k = (S_k - pore) - c sum_b B_b(W_kb^-1 y) (the
+/// neighbours rendered at their current motions). The Jacobian [v x grad M, grad M] comes from the
+/// noise-free model, so it is fixed, carries no noise, and weights the samples by the model's
+/// gradient (the surface). Scan 0 gives W_0a (near identity: it absorbs the label's sub-voxel
+/// misfit), scan 1 gives W_1a; the motion is W_1a W_0a^-1, in which the model misfit cancels to
+/// first order. All grains are updated together (Jacobi), `modelSweeps` times.
+void modelRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, const std::vector<Vec3>& c0,
+                     const std::vector<int>& m0, const Volume<float>& d0, const Volume<float>& d1, double dataSigma,
+                     const TrackOptions& o, TrackResult& res) {
+  const double h = L0.voxelSize();
+  const auto levels = phaseLevels(d0, L0);
+  const double pore = levels.first, contrast = levels.second - levels.first;
+  if (!std::isfinite(pore) || !std::isfinite(contrast) || std::abs(contrast) < 1e-12) return;
+  const int n = static_cast<int>(g0.size());
+  const double msig = o.modelSigma > 0 ? o.modelSigma : o.partitionSigma;
+  const int cpad = static_cast<int>(std::ceil(3.0 * msig)) + 1;
+  const double kappa = dataSigma > 0 ? std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, dataSigma), 3) : 1.0;
+  std::vector<Image> C(n);
+  std::vector<Vec3i> clo(n), chi(n);
+  // samples of each grain's model: scan-0 voxels with a noticeable model gradient
+  struct Samples { std::vector<Vec3> x; std::vector<double> m; std::vector<Eigen::Matrix<double, 6, 1>> J; };
+  std::vector<Samples> S(n);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int a = 0; a < n; ++a) {
+    Image im = indicatorImage(L0, g0[a].id, g0[a].bboxMin, g0[a].bboxMax, cpad, msig);
+    const Volume<float>& V = im.own;
+    clo[a] = im.lo;
+    chi[a] = im.lo + V.dims() - Vec3i::Ones();
+    if (m0[a] >= 0) {
+      for (int k = 1; k + 1 < V.nz(); ++k)
+        for (int j = 1; j + 1 < V.ny(); ++j)
+          for (int i = 1; i + 1 < V.nx(); ++i) {
+            Vec3 g(0.5 * (V(i + 1, j, k) - V(i - 1, j, k)), 0.5 * (V(i, j + 1, k) - V(i, j - 1, k)), 0.5 * (V(i, j, k + 1) - V(i, j, k - 1)));
+            if (g.norm() < o.modelGradientMin) continue;
+            const Vec3 x = (im.lo + Vec3i(i, j, k)).cast<double>();
+            g *= contrast;
+            Eigen::Matrix<double, 6, 1> J;
+            J.head<3>() = (x - c0[a]).cross(g);
+            J.tail<3>() = g;
+            S[a].x.push_back(x);
+            S[a].m.push_back(contrast * V(i, j, k));
+            S[a].J.push_back(J);
+          }
+    }
+    C[a] = std::move(im);
+  }
+  // motions of every grain in both scans (voxel units): W_k(x) = R_k (x - c) + c + t_k
+  std::vector<Mat3> R[2];
+  std::vector<Vec3> T[2];
+  for (int k = 0; k < 2; ++k) { R[k].assign(n, Mat3::Identity()); T[k].assign(n, Vec3::Zero()); }
+  for (int a = 0; a < n; ++a) {
+    R[1][a] = res.tracks[a].rotation.toRotationMatrix();
+    T[1][a] = res.tracks[a].translation / h;
+  }
+  std::vector<Eigen::Matrix<double, 6, 6>> cov[2];
+  cov[0].assign(n, Eigen::Matrix<double, 6, 6>::Zero());
+  cov[1] = cov[0];
+  std::vector<double> rms(n, 0.0);
+  // neighbour candidates: grains whose model boxes are within 4 voxels
+  std::vector<std::vector<int>> nbs(n);
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      if (b != a && !((chi[b].array() < clo[a].array() - 4).any() || (clo[b].array() > chi[a].array() + 4).any())) nbs[a].push_back(b);
+  for (int sweep = 0; sweep < o.modelSweeps; ++sweep) {
+    std::vector<Mat3> Rn[2] = {R[0], R[1]};
+    std::vector<Vec3> Tn[2] = {T[0], T[1]};
+#pragma omp parallel for schedule(dynamic, 1) collapse(2)
+    for (int a = 0; a < n; ++a)
+      for (int scan = 0; scan < 2; ++scan) {
+        if (m0[a] < 0 || S[a].x.empty()) continue;
+        const Volume<float>& D = scan == 0 ? d0 : d1;
+        const Samples& sa = S[a];
+        const Vec3 cen = c0[a];
+        Mat3 Ra = R[scan][a];
+        Vec3 Ta = T[scan][a];
+        // target box: the model box moved by the current motion, padded by 3 voxels
+        auto movedBox = [&](int b, const Mat3& Rb, const Vec3& Tb, Vec3& bmin, Vec3& bmax) {
+          bmin = Vec3::Constant(1e30);
+          bmax = Vec3::Constant(-1e30);
+          for (int cnr = 0; cnr < 8; ++cnr) {
+            Vec3 p((cnr & 1) ? chi[b].x() : clo[b].x(), (cnr & 2) ? chi[b].y() : clo[b].y(), (cnr & 4) ? chi[b].z() : clo[b].z());
+            Vec3 y = Rb * (p - c0[b]) + c0[b] + Tb;
+            bmin = bmin.cwiseMin(y);
+            bmax = bmax.cwiseMax(y);
+          }
+        };
+        Vec3 bmin, bmax;
+        movedBox(a, Ra, Ta, bmin, bmax);
+        Image E;
+        E.lo = Vec3i(int(std::floor(bmin.x())) - 3, int(std::floor(bmin.y())) - 3, int(std::floor(bmin.z())) - 3).cwiseMax(Vec3i::Zero());
+        const Vec3i top = Vec3i(int(std::ceil(bmax.x())) + 3, int(std::ceil(bmax.y())) + 3, int(std::ceil(bmax.z())) + 3).cwiseMin(D.dims() - Vec3i::Ones());
+        if ((top.array() < E.lo.array()).any()) continue;
+        const Vec3i d = top - E.lo + Vec3i::Ones();
+        E.own = Volume<float>(d.x(), d.y(), d.z(), 1.0, Vec3::Zero(), 0.f);
+        for (int k = 0; k < d.z(); ++k)
+          for (int j = 0; j < d.y(); ++j)
+            for (int i = 0; i < d.x(); ++i) E.own(i, j, k) = static_cast<float>(D(E.lo.x() + i, E.lo.y() + j, E.lo.z() + k) - pore);
+        // subtract the neighbours' models, each only over its own moved box
+        for (int b : nbs[a]) {
+          if (m0[b] < 0 && scan == 1) continue;  // unmatched grains have no scan-1 position
+          const Mat3 Rb = R[scan][b], RbT = Rb.transpose();
+          const Vec3 Tb = T[scan][b];
+          Vec3 nmin, nmax;
+          movedBox(b, Rb, Tb, nmin, nmax);
+          const Vec3i lo = Vec3i(int(std::floor(nmin.x())), int(std::floor(nmin.y())), int(std::floor(nmin.z()))).cwiseMax(E.lo);
+          const Vec3i hi = Vec3i(int(std::ceil(nmax.x())), int(std::ceil(nmax.y())), int(std::ceil(nmax.z()))).cwiseMin(top);
+          for (int k = lo.z(); k <= hi.z(); ++k)
+            for (int j = lo.y(); j <= hi.y(); ++j)
+              for (int i = lo.x(); i <= hi.x(); ++i) {
+                const double v = atZero(C[b], RbT * (Vec3(i, j, k) - c0[b] - Tb) + c0[b]);
+                if (v != 0.0) E.own(i - E.lo.x(), j - E.lo.y(), k - E.lo.z()) -= static_cast<float>(contrast * v);
+              }
+        }
+        Eigen::Matrix<double, 6, 6> cv = Eigen::Matrix<double, 6, 6>::Zero();
+        const double rr = registerInverseCompositional(sa.x, sa.m, sa.J, E, cen, Ra, Ta, o.registrationIterations, o.robust, &cv, kappa);
+        Rn[scan][a] = Ra;
+        Tn[scan][a] = Ta;
+        cov[scan][a] = cv;
+        if (scan == 1) rms[a] = rr;
+      }
+    for (int k = 0; k < 2; ++k) { R[k].swap(Rn[k]); T[k].swap(Tn[k]); }
+  }
+  for (int a = 0; a < n; ++a) {
+    if (m0[a] < 0 || S[a].x.empty()) continue;
+    GrainTrack& t = res.tracks[a];
+    // W = W_1 W_0^-1: R = R1 R0^T, displacement of the centroid t = t1 - R t0
+    const Mat3 Rm = R[1][a] * R[0][a].transpose();
+    t.translation = (T[1][a] - Rm * T[0][a]) * h;
+    t.rotation = Quat(Rm).normalized();
+    t.rotationDeg = Eigen::AngleAxisd(t.rotation).angle() * 180.0 / kPi;
+    t.residual = rms[a];
+    const Eigen::Matrix<double, 6, 6> cv = cov[0][a] + cov[1][a];
+    Eigen::SelfAdjointEigenSolver<Mat3> er(cv.topLeftCorner<3, 3>()), et(cv.bottomRightCorner<3, 3>());
+    t.rotationSigmaDeg = std::sqrt(std::max(0.0, er.eigenvalues().maxCoeff())) * 180.0 / kPi;
+    t.translationSigma = std::sqrt(std::max(0.0, et.eigenvalues().maxCoeff())) * h;
   }
 }
 }  // namespace
@@ -380,19 +637,12 @@ TrackResult trackGrains(const LabelVolume& L0, const LabelVolume& L1, const Trac
       std::vector<double> v0;
       const Vec3i lo = (g0[a].bboxMin - Vec3i::Constant(2)).cwiseMax(Vec3i::Zero());
       const Vec3i hi = (g0[a].bboxMax + Vec3i::Constant(2)).cwiseMin(L0.dims() - Vec3i::Ones());
+      const std::vector<std::uint8_t> inShell = shellMask(L0, g0[a].id, lo, hi);
+      std::size_t cell = 0;
       for (int k = lo.z(); k <= hi.z(); ++k)
         for (int j = lo.y(); j <= hi.y(); ++j)
           for (int i = lo.x(); i <= hi.x(); ++i) {
-            std::int32_t l = L0(i, j, k);
-            if (l != g0[a].id) {
-              if (l != 0) continue;
-              bool near = false;
-              for (int c = std::max(lo.z(), k - 2); c <= std::min(hi.z(), k + 2) && !near; ++c)
-                for (int bb = std::max(lo.y(), j - 2); bb <= std::min(hi.y(), j + 2) && !near; ++bb)
-                  for (int aa = std::max(lo.x(), i - 2); aa <= std::min(hi.x(), i + 2); ++aa)
-                    if (L0(aa, bb, c) == g0[a].id) { near = true; break; }
-              if (!near) continue;
-            }
+            if (!inShell[cell++]) continue;
             xs.emplace_back(i, j, k);
             v0.push_back(I0.at(Vec3(i, j, k)));
           }
@@ -404,12 +654,14 @@ TrackResult trackGrains(const LabelVolume& L0, const LabelVolume& L1, const Trac
       // correlation volume of white noise smoothed by a Gaussian of sigma s: (2 sqrt(pi) s)^3
       const double kappa = grey0 && grey1 ? std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, o.registrationSigma), 3) : 1.0;
       Eigen::Vector2d sg(0, 0);
-      double lastRms = registerRigid(xs, v0, I1, cen, R, tr, o.registrationIterations, o.robust, &sg, kappa);
+      double lastRms = registerRigid(xs, v0, I1, cen, R, tr, o.registrationIterations, o.robust, &sg, kappa,
+                                 o.convergenceRotation, o.convergenceTranslation);
       if (Eigen::AngleAxisd(Raxes).angle() > 3.0 * kPi / 180.0) {
         Mat3 R2 = Mat3::Identity();
         Vec3 tr2 = tr0;
         Eigen::Vector2d sg2(0, 0);
-        const double rms2 = registerRigid(xs, v0, I1, cen, R2, tr2, o.registrationIterations, o.robust, &sg2, kappa);
+        const double rms2 = registerRigid(xs, v0, I1, cen, R2, tr2, o.registrationIterations, o.robust, &sg2, kappa,
+                                          o.convergenceRotation, o.convergenceTranslation);
         if (rms2 < lastRms) { R = R2; tr = tr2; lastRms = rms2; sg = sg2; }
       }
       t.residual = lastRms;
@@ -420,7 +672,61 @@ TrackResult trackGrains(const LabelVolume& L0, const LabelVolume& L1, const Trac
     t.rotation = Quat(R).normalized();
     t.rotationDeg = Eigen::AngleAxisd(t.rotation).angle() * 180.0 / kPi;
   }
-  if (o.refine && grey0 && grey1 && o.jointIterations > 0) jointRefinement(L0, g0, c0, m0, s0, s1, o, res);
+  if (o.refine && grey0 && grey1 && o.modelSweeps > 0) {
+    if (o.modelDataSigma > 0 && std::abs(o.modelDataSigma - o.registrationSigma) > 1e-12)
+      modelRefinement(L0, g0, c0, m0, gaussianFilter(*grey0, o.modelDataSigma), gaussianFilter(*grey1, o.modelDataSigma),
+                      o.modelDataSigma, o, res);
+    else if (o.modelDataSigma > 0)
+      modelRefinement(L0, g0, c0, m0, s0, s1, o.modelDataSigma, o, res);
+    else
+      modelRefinement(L0, g0, c0, m0, *grey0, *grey1, 0.0, o, res);
+  } else if (o.refine && grey0 && grey1 && o.jointIterations > 0) {
+    const bool own = o.jointDataSigma > 0 && std::abs(o.jointDataSigma - o.registrationSigma) > 1e-12;
+    const double ds = own ? o.jointDataSigma : o.registrationSigma;
+    Volume<float> j0, j1;
+    if (own) { j0 = gaussianFilter(*grey0, ds); j1 = gaussianFilter(*grey1, ds); }
+    const Volume<float>& d0 = own ? j0 : s0;
+    const Volume<float>& d1 = own ? j1 : s1;
+    // symmetric: the same pass from scan 1 back to scan 0 (scan-1 labels split the grey, scan-1
+    // grey is the template), started from the inverse first-pass motions
+    TrackResult back;
+    if (o.symmetric) {
+      back.tracks.resize(g1.size());
+      for (std::size_t a = 0; a < g0.size(); ++a) {
+        if (m0[a] < 0) continue;
+        const std::size_t b = static_cast<std::size_t>(m0[a]);
+        const Mat3 Rf = res.tracks[a].rotation.toRotationMatrix();
+        const Vec3 tf = res.tracks[a].translation / h;
+        // inverse of x -> Rf (x - c0) + c0 + tf, about c1: y -> Rf^T (y - c1) + c1 + tb
+        const Vec3 tb = Rf.transpose() * (c1[b] - c0[a] - tf) + c0[a] - c1[b];
+        back.tracks[b].rotation = Quat(Rf.transpose());
+        back.tracks[b].translation = tb * h;
+      }
+    }
+    jointRefinement(L0, g0, c0, m0, d0, d1, ds, o, res);
+    if (o.symmetric) {
+      jointRefinement(L1, g1, c1, m1, d1, d0, ds, o, back);
+      for (std::size_t a = 0; a < g0.size(); ++a) {
+        if (m0[a] < 0) continue;
+        const std::size_t b = static_cast<std::size_t>(m0[a]);
+        GrainTrack& t = res.tracks[a];
+        const Mat3 Rb = back.tracks[b].rotation.toRotationMatrix();
+        const Vec3 tb = back.tracks[b].translation / h;
+        // backward motion inverted, as the displacement of the scan-0 centroid
+        const Mat3 Rbi = Rb.transpose();
+        const Vec3 tbi = Rbi * (c0[a] - c1[b] - tb) + c1[b] - c0[a];
+        const Mat3 Rf = t.rotation.toRotationMatrix();
+        const Eigen::AngleAxisd half(Rf.transpose() * Rbi);
+        const Mat3 Rm = Rf * Eigen::AngleAxisd(0.5 * half.angle(), half.axis()).toRotationMatrix();
+        t.translation = 0.5 * (t.translation + tbi * h);
+        t.rotation = Quat(Rm).normalized();
+        t.rotationDeg = Eigen::AngleAxisd(t.rotation).angle() * 180.0 / kPi;
+        t.residual = 0.5 * (t.residual + back.tracks[b].residual);
+        t.rotationSigmaDeg = 0.5 * (t.rotationSigmaDeg + back.tracks[b].rotationSigmaDeg);
+        t.translationSigma = 0.5 * (t.translationSigma + back.tracks[b].translationSigma);
+      }
+    }
+  }
   // --- fracture: unmatched scan-0 grains covering >= 2 unmatched scan-1 labels ----------------
   std::map<int, std::size_t> idx1;
   for (std::size_t b = 0; b < g1.size(); ++b) idx1[g1[b].id] = b;

@@ -206,3 +206,85 @@ TEST(BondLaw, BadBondsRejected) {
   b.j = 3;
   EXPECT_THROW(s.addBond(b), grainlab::Error);
 }
+
+// The bond loop works in blocks of intact bonds (parallel_bond.cpp): many separate beams of both
+// kinds, some broken beforehand and one breaking during the run, must each give what the same beam
+// gives alone, and 1 and 2 threads must give bitwise the same bond state.
+namespace {
+struct ManyBeams {
+  std::unique_ptr<Simulation> sim;
+};
+constexpr int kBeams = 77;  // > 2 blocks, not a multiple of the block size
+const Vec3 kVj{1e-3, 2e-4, -1e-4}, kWi{0, 0, 5}, kWj{10, 3, 0};
+BondKind kindOf(int k) { return k % 5 == 3 ? BondKind::Contact : BondKind::Parallel; }
+bool brokenBefore(int k) { return k % 7 == 2; }
+double strengthOf(int k) { return k == 40 ? 5e4 : 1e300; }  // beam 40 breaks in tension (σ ≈ k̄n Δu)
+
+ManyBeams makeMany(int threads, int only = -1) {
+  Scene s;
+  int nb = 0;
+  for (int k = 0; k < kBeams; ++k) {
+    if (only >= 0 && k != only) continue;
+    const Vec3 o(0, 20 * R * k, 0);
+    SphereSpec a = sphere(o, R, 2650, Z, kWi), b = sphere(o + Vec3(2 * R + 1e-9, 0, 0), R, 2650, kVj, kWj);
+    a.fixed = FixAll; b.fixed = FixAll;
+    const Index ia = s.addSphere(a), ib = s.addSphere(b);
+    BondSpec bs;
+    bs.i = ia; bs.j = ib; bs.kind = kindOf(k);
+    bs.kn = kindOf(k) == BondKind::Parallel ? KN : 1e6;
+    bs.ks = kindOf(k) == BondKind::Parallel ? KS : 4e5;
+    bs.tensileStrength = strengthOf(k); bs.shearStrength = 1e300;
+    s.addBond(bs);
+    if (brokenBefore(k)) s.bonds.broken[nb] = 1;
+    ++nb;
+  }
+  SimulationOptions o = opts(1e-7, threads);
+  o.forceTimestep = true;
+  ManyBeams m;
+  m.sim = std::make_unique<Simulation>(std::move(s), linearLaw(1e5, 4e4, 0.5), o);
+  return m;
+}
+}  // namespace
+
+TEST(BondLaw, BlockedLoopMatchesSingleBeamsAndThreads) {
+  auto one = makeMany(1), two = makeMany(2);
+  one.sim->run(60);
+  two.sim->run(60);
+  const auto& B1 = one.sim->scene().bonds;
+  const auto& B2 = two.sim->scene().bonds;
+  // threads: every bond is computed by the same arithmetic, whichever thread or block lane has it
+  EXPECT_EQ(B1.fn, B2.fn); EXPECT_EQ(B1.fsx, B2.fsx); EXPECT_EQ(B1.fsy, B2.fsy); EXPECT_EQ(B1.fsz, B2.fsz);
+  EXPECT_EQ(B1.mn, B2.mn); EXPECT_EQ(B1.msx, B2.msx); EXPECT_EQ(B1.msy, B2.msy); EXPECT_EQ(B1.msz, B2.msz);
+  EXPECT_EQ(B1.broken, B2.broken);
+  EXPECT_EQ(one.sim->scene().particles.fx, two.sim->scene().particles.fx);
+  ASSERT_EQ(one.sim->bondBreaks().size(), 1u);
+  EXPECT_EQ(one.sim->bondBreaks()[0].bond, 40);
+  EXPECT_EQ(one.sim->bondBreaks()[0].mode, BreakMode::Tension);
+  ASSERT_EQ(two.sim->bondBreaks().size(), 1u);
+  EXPECT_EQ(two.sim->bondBreaks()[0].step, one.sim->bondBreaks()[0].step);
+  // each beam as if alone (positions differ by an offset, so agree to round-off, not bitwise)
+  for (int k : {0, 3, 31, 32, 33, 63, 64, 76}) {
+    auto ref = makeMany(1, k);
+    ref.sim->run(60);
+    const auto& R1 = ref.sim->scene().bonds;
+    auto near = [](double a, double b) { return std::abs(a - b) <= 1e-7 * (std::abs(b) + 1e-30) + 1e-18; };
+    EXPECT_TRUE(near(B1.fn[k], R1.fn[0])) << "beam " << k << ": " << B1.fn[k] << " vs " << R1.fn[0];
+    EXPECT_TRUE(near(B1.fsy[k], R1.fsy[0])) << "beam " << k;
+    EXPECT_TRUE(near(B1.fsz[k], R1.fsz[0])) << "beam " << k;
+    EXPECT_TRUE(near(B1.mn[k], R1.mn[0])) << "beam " << k;
+    EXPECT_TRUE(near(B1.msy[k], R1.msy[0])) << "beam " << k;
+    EXPECT_TRUE(near(B1.msz[k], R1.msz[0])) << "beam " << k;
+    EXPECT_TRUE(near(one.sim->scene().particles.tz[2 * k + 1], ref.sim->scene().particles.tz[1])) << "beam " << k;
+    EXPECT_EQ(B1.broken[k], R1.broken[0]);
+  }
+  for (int k = 0; k < kBeams; ++k) {
+    if (brokenBefore(k)) {  // a bond broken beforehand stays untouched and gives no force
+      EXPECT_EQ(B1.fn[k], 0.0);
+      EXPECT_EQ(one.sim->scene().particles.fx[2 * k + 1], 0.0);
+    } else if (k != 40) {
+      EXPECT_NE(B1.fn[k], 0.0) << "beam " << k;
+      if (kindOf(k) == BondKind::Contact) EXPECT_EQ(B1.msz[k], 0.0) << "beam " << k;  // force only
+      else EXPECT_NE(B1.msz[k], 0.0) << "beam " << k;
+    }
+  }
+}

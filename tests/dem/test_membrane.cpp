@@ -286,6 +286,17 @@ TEST(Membrane, TriaxialKeepsCellPressureAndComparesWithRigidServo) {
   o.vtkFrames = 1;
   o.stress = false;
   o.maxSteps = 200000;  // guard: consolidation + shear take far fewer
+  std::vector<MembraneDiagnostics> diags;
+  o.observer = [&diags](const Simulation& sim, double eps) {
+    const auto* mp = dynamic_cast<const MembranePressureEffect*>(sim.effect("membrane_pressure"));
+    if (!mp) return;
+    const MembraneDiagnostics d = membraneDiagnostics(sim, *mp);
+    diags.push_back(d);
+    std::printf("[membrane-diag] eps %.3f p %.0f contact %.0f inrow %.0f diag %.0f (shear %.0f) sum %.0f hoop %.4f diag %.4f R %.4e h %.4e\n", eps,
+                d.pressureStress, d.contactStress, d.inRowBondStress, d.diagonalBondStress, d.shearBondStress,
+                d.pressureStress + d.inRowBondStress + d.diagonalBondStress, d.hoopStrain, d.diagonalStrain, d.meanRadius,
+                d.meanRowSpacing);
+  };
   SimulationResult a = runExperiment(flex, triaxialModel(), o);
   std::printf("[membrane] membrane triaxial: %zu grains, %zu particles, %lld steps, %.1f s\n", flex.scans[0].size(), a.particles,
               static_cast<long long>(a.steps), a.wallSeconds);
@@ -296,6 +307,13 @@ TEST(Membrane, TriaxialKeepsCellPressureAndComparesWithRigidServo) {
   SimulationResult b = runExperiment(smallTriaxial(LateralBoundary::RigidServo), triaxialModel(), ob);
   std::printf("[membrane] rigid triaxial: %lld steps, %.1f s\n", static_cast<long long>(b.steps), b.wallSeconds);
   ASSERT_TRUE(b.completed);
+  // force balance of the membrane nodes: what the grains feel beyond the cell pressure is what the
+  // bonds push inward (hoop and diagonal bonds), up to the nodes' inertia
+  ASSERT_EQ(diags.size(), a.curves.rows());
+  for (const auto& d : diags) {
+    EXPECT_NEAR(d.contactStress - d.pressureStress, d.inRowBondStress + d.diagonalBondStress, 0.12 * 2e4);
+    EXPECT_NEAR(d.pressureStress, 2e4, 1e-6);
+  }
   const auto& lat = a.curves.col("lateral_stress");
   const auto& qa = a.curves.col("deviator_stress");
   const auto& qb = b.curves.col("deviator_stress");

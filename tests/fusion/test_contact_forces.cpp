@@ -197,7 +197,8 @@ TEST(ContactForces, DemTruthRealisticNoiseKeepsStrongChains) {
   double ms = 0;
   for (const ForceGrain& g : dc.grains) ms += std::abs(g.stress[2]);
   ms /= dc.grains.size();
-  const ForceOptions fo;
+  ForceOptions fo;
+  fo.maxIterations = 5000;  // the near-regular lattice converges slowly at noise; 5000 keeps the test fast
   for (double sigma : {1e6, 10e6, 30e6}) {
     const std::vector<ForceGrain> g = noisy(dc.grains, sigma, 7);
     const ForceSolution s = solveContactForces(g, dc.contacts, dc.loads, fo);

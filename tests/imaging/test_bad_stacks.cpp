@@ -99,7 +99,7 @@ TEST(BadStacks, MismatchedDimensionsBetweenGreyAndLabels) {
 
 TEST(BadStacks, DegenerateVolumesGiveEmptyResults) {
   // all-zero and constant volumes, a single voxel, a flat 1-voxel slab: no grains, no crash
-  for (const Vec3i d : {Vec3i(20, 20, 20), Vec3i(1, 1, 1), Vec3i(16, 16, 1), Vec3i(1, 30, 30)}) {
+  for (const Vec3i& d : {Vec3i(20, 20, 20), Vec3i(1, 1, 1), Vec3i(16, 16, 1), Vec3i(1, 30, 30)}) {
     for (float value : {0.f, 3.f}) {
       Volume<float> v(d.x(), d.y(), d.z(), 1e-5, Vec3::Zero(), value);
       SegmentResult r = segmentGrains(v);

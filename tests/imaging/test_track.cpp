@@ -6,6 +6,7 @@
 #include <map>
 
 #include "grainlab/core/error.h"
+#include "grainlab/imaging/motion_bound.h"
 #include "grainlab/imaging/segment.h"
 #include "grainlab/imaging/synth.h"
 #include "grainlab/imaging/track.h"
@@ -53,7 +54,7 @@ TEST(Track, EllipsoidsTranslationRotationAndFracture) {
   std::map<int, const GrainTrack*> byId0;
   for (const auto& t : tr.tracks) byId0[t.id0] = &t;
   int checkedT = 0, checkedR = 0, fracturedOk = 0;
-  double maxT = 0, maxR = 0, sumZ = 0;
+  double maxT = 0, maxR = 0, sumZ = 0, maxBound = 0, sumRatio = 0;
   for (std::size_t n = 0; n < s.motions.size(); ++n) {
     const SynthMotion& mo = s.motions[n];
     const SynthGrain& g = s.scan0.grains[n];
@@ -89,10 +90,19 @@ TEST(Track, EllipsoidsTranslationRotationAndFracture) {
       ++checkedR;
       ASSERT_GT(t.rotationSigmaDeg, 0.0);
       sumZ += er / t.rotationSigmaDeg;
+      // Cramer-Rao bound of this grain (isolated ellipsoid): RMS error of an ideal unbiased tracker
+      const auto bound = ellipsoidMotionBound(g.radii / h, so.grainValue - so.backgroundValue,
+                                              std::abs(so.grainValue - so.backgroundValue) / so.snr,
+                                              std::sqrt(so.blurSigma * so.blurSigma + 1.0 / 12));
+      const double rmsBound = std::sqrt(bound.topLeftCorner<3, 3>().trace()) * 180.0 / 3.14159265358979323846;
+      maxBound = std::max(maxBound, rmsBound);
+      sumRatio += er / rmsBound;
     }
   }
-  std::printf("tracked %d (max translation error %.3f vox), rotations %d (max error %.3f deg, mean error/sigma %.2f), lost %zu appeared %zu\n",
-              checkedT, maxT, checkedR, maxR, sumZ / std::max(1, checkedR), tr.lost.size(), tr.appeared.size());
+  std::printf("tracked %d (max translation error %.3f vox), rotations %d (max error %.3f deg, mean error/sigma %.2f, "
+              "Cramer-Rao RMS max %.3f deg, mean error/bound %.2f), lost %zu appeared %zu\n",
+              checkedT, maxT, checkedR, maxR, sumZ / std::max(1, checkedR), maxBound, sumRatio / std::max(1, checkedR),
+              tr.lost.size(), tr.appeared.size());
   EXPECT_GE(checkedT, 25);
   EXPECT_GE(checkedR, 5);
   EXPECT_LT(maxT, 0.3);  // issue target
@@ -100,6 +110,9 @@ TEST(Track, EllipsoidsTranslationRotationAndFracture) {
   // the reported noise sigma is the right size: |error| / sigma of a 3-D rotation error ~ chi(3), mean 1.6
   EXPECT_GT(sumZ / checkedR, 0.5);
   EXPECT_LT(sumZ / checkedR, 4.0);
+  // near-efficient: an ideal unbiased tracker has mean |error| / RMS bound ~ 0.9 (0.74 measured)
+  EXPECT_LT(sumRatio / checkedR, 1.5);
+  EXPECT_GT(sumRatio / checkedR, 0.2);
   EXPECT_EQ(fracturedOk, 1);
   EXPECT_TRUE(tr.lost.empty());
   EXPECT_TRUE(tr.appeared.empty());

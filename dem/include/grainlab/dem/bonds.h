@@ -68,6 +68,8 @@ struct Bonds {
   /// Appends a bond; R̄ computed from the particles' radii. Throws Value error for bad indices/values.
   Index add(const BondSpec& spec, const Particles& particles);
   std::size_t intactCount() const;
+  /// Reserves room for n bonds in every array (avoids push_back slack when the count is known).
+  void reserve(std::size_t n);
   /// Area, second moment and polar moment of bond b: A = πR̄², I = πR̄⁴/4, J = πR̄⁴/2.
   double area(Index b) const;
   double inertiaMoment(Index b) const;

@@ -82,6 +82,9 @@ class LinearContact final : public ContactLaw {
   double shearStiffness(double ra, double rb, double overlap, const Wall* wall) const override;
   double strainEnergy(const ContactInput& in, const ContactHistory& h) const override;
   double friction() const override { return mMu; }
+  /// compute() without the virtual call (defined in dem/src/linear_contact_impl.h; the engine's
+  /// contact loop uses it when the law is LinearContact). Same arithmetic, same result.
+  inline void computeInline(const ContactInput& in, ContactHistory& h, ContactOutput& out) const;
 
  private:
   ParamSet mParams;

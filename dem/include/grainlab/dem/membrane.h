@@ -101,11 +101,14 @@ struct MembraneMesh {
 MembraneMesh addMembrane(Scene& scene, const MembraneOptions& options);
 
 /// Membrane–grain contact law: pairs with exactly one sphere of radius r_m use a linear law
-/// (kn, ks, Coulomb μ, incremental shear); pairs of two membrane spheres carry no contact force
-/// (their bonds do); everything else goes to the wrapped grain law.
+/// (kn, ks, Coulomb μ, incremental shear); two overlapping membrane spheres repel with membraneKn
+/// (normal only); everything else goes to the wrapped grain law.
 class MembraneContactLaw final : public ContactLaw {
  public:
-  MembraneContactLaw(std::unique_ptr<ContactLaw> grainLaw, double membraneRadius, double kn, double ks, double mu);
+  /// membraneKn: normal stiffness (N/m) repelling two overlapping membrane spheres (0: they pass
+  /// through each other; the seed's PFC membrane balls contact each other).
+  MembraneContactLaw(std::unique_ptr<ContactLaw> grainLaw, double membraneRadius, double kn, double ks, double mu,
+                     double membraneKn = 0.0);
   const char* name() const override { return "membrane_contact"; }
   const ParamSet& params() const override { return mParams; }
   void compute(const ContactInput& in, ContactHistory& h, ContactOutput& out) const override;
@@ -119,13 +122,15 @@ class MembraneContactLaw final : public ContactLaw {
   bool isMembrane(double r) const { return r == mRm; }
   std::unique_ptr<ContactLaw> mBase;
   ParamSet mParams;
-  double mRm, mKn, mKs, mMu;
+  double mRm, mKn, mKs, mMu, mKnMM = 0;
 };
 
 /// "membrane_pressure" effect: the confining force on the membrane spheres (see the file comment),
 /// edge rows following their platens, and the measured lateral stress. Parameters: pressure (Pa;
 /// negative = internal pressure, outward), direction (0 seed radial, 1 quadrilateral normal),
-/// inner_surface (0/1). Call attach() before Simulation::initialize; without a membrane it does nothing.
+/// inner_surface (0/1), diagonal_tension_only (0, default: full contact bonds as the seed; 1,
+/// experimental: the row-to-row bonds carry tension only, no compression and no shear, and repel
+/// once the two spheres overlap). Call attach() before Simulation::initialize; without a membrane it does nothing.
 class MembranePressureEffect final : public Effect {
  public:
   explicit MembranePressureEffect(const ParamSet& p);
@@ -143,6 +148,11 @@ class MembranePressureEffect final : public Effect {
   /// membrane settled (the seed installs its membrane on the consolidated specimen). Off by default.
   void setEdgeRowsFollowRadially(bool on) { mEdgeFollow = on; }
   bool edgeRowsFollowRadially() const { return mEdgeFollow; }
+  /// Sets every membrane bond force to zero: the membrane becomes stress-free in its current shape (the
+  /// seed installs its membrane on the consolidated specimen; runExperiment calls this at the end of
+  /// the isotropic consolidation).
+  void relaxBonds(Simulation& sim);
+  bool diagonalTensionOnly() const { return mDiagonalTensionOnly != 0; }
   double pressure() const { return mPressure; }
   void setPressure(double p) { mPressure = p; }
 
@@ -163,7 +173,8 @@ class MembranePressureEffect final : public Effect {
  private:
   ParamSet mParams;
   double mPressure;
-  int mDirection, mInner;
+  int mDirection, mInner, mDiagonalTensionOnly;
+  std::vector<std::int32_t> mNodeRow;  // node -> row
   MembraneMesh mMesh;
   Index mBottom = -1, mTop = -1;
   bool mEdgeFollow = false;
@@ -180,6 +191,25 @@ class MembranePressureEffect final : public Effect {
 /// prisms of the edge rows.
 /// Needs the effect's setup (particle indices) to have run.
 double membraneVolume(const Scene& scene, const MembranePressureEffect& membrane, double zBottom, double zTop);
+
+/// Force decomposition of the membrane over the rows σ_lat is measured on (interior rows without the
+/// two next to each edge row), each as a stress: Σ (radial force component, inward > 0) / Σ a_B.
+/// At static equilibrium contactStress = pressureStress + inRowBondStress + diagonalBondStress: the
+/// bonds' share is what makes σ_lat differ from the cell pressure.
+struct MembraneDiagnostics {
+  double pressureStress = 0;      ///< Pa, the applied pressure forces (= p)
+  double contactStress = 0;       ///< Pa, grain contact forces on the nodes, outward > 0 (= σ_lat)
+  double inRowBondStress = 0;     ///< Pa, inward radial force of the in-row (hoop) bonds on the nodes
+  double diagonalBondStress = 0;  ///< Pa, same for the diagonal bonds (to the rows above and below)
+  double shearBondStress = 0;     ///< Pa, the part of inRow + diagonal that comes from the bonds' shear forces
+  double hoopStrain = 0;          ///< mean elongation / rest length of the in-row bonds (tension > 0)
+  double diagonalStrain = 0;      ///< same for the diagonal bonds
+  double meanRadius = 0;          ///< m, mean node distance from the axis over the measured rows
+  double meanRowSpacing = 0;      ///< m, mean z distance between neighbouring rows (all rows)
+};
+/// Diagnostics of the membrane in `sim` (the effect's last applyForces for the pressure and contact
+/// parts). Needs the effect's setup to have run.
+MembraneDiagnostics membraneDiagnostics(const Simulation& sim, const MembranePressureEffect& membrane);
 
 /// Positions of the membrane nodes (row-major), from the scene (after the effect's setup).
 std::vector<Vec3> membranePositions(const Scene& scene, const MembranePressureEffect& membrane);

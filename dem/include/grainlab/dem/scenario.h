@@ -71,6 +71,9 @@ struct RunOptions {
   bool resume = false;                ///< continue from checkpointPath (Value error if written for other inputs)
   bool keepCheckpoint = false;        ///< keep the checkpoint after a completed run (default: removed)
   std::function<bool()> interrupted;  ///< polled every step: true => write a checkpoint, throw ErrorKind::Interrupted
+  /// called at every load.csv row (after it is added) with the simulation and the row's strain:
+  /// diagnostics of the running test (e.g. membraneDiagnostics); must not change the simulation
+  std::function<void(const Simulation& sim, double strain)> observer;
 };
 
 /// One bond-break event in grain terms.

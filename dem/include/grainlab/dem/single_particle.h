@@ -15,8 +15,10 @@
 #include <vector>
 
 #include "grainlab/core/csv.h"
+#include "grainlab/dem/bonds.h"
 #include "grainlab/dem/model.h"
 #include "grainlab/packing/agglomerate.h"
+#include "grainlab/packing/overlap_removal.h"
 #include "grainlab/packing/random_packing.h"
 
 namespace grainlab::dem {
@@ -38,11 +40,13 @@ struct CrushOptions {
   std::uint64_t seed = 1;        ///< strength draw
   int recordEvery = 50;          ///< steps between curve rows
   double density = 2650.0;       ///< kg/m^3, sub-sphere density (seed Table 6.1)
-  bool removeOverlaps = false;   ///< shrink all sub-sphere radii uniformly by the smallest factor that
-                                 ///< leaves no initial overlap (no locked-in contact force when the
-                                 ///< bonds are installed; PFC BPM: bonds installed at a low isotropic
+  bool removeOverlaps = false;   ///< remove the initial sub-sphere overlaps before bonding
+                                 ///< (packing::removeSubSphereOverlaps; no locked-in contact force when
+                                 ///< the bonds are installed; PFC BPM: bonds installed at a low isotropic
                                  ///< stress). Needed for random packings, whose residual overlaps
                                  ///< (up to 5 % of Rmin) would otherwise break bonds at the first step.
+  packing::OverlapRemoval overlapPolicy = packing::OverlapRemoval::PerSphere;  ///< PerSphere (grainlab's
+                                 ///< one policy, also used for specimens) or Uniform (comparison only)
 };
 
 /// Fragment pattern of a crushed agglomerate (seed ch. 8: hcp splits axially, cubic sheds boundary
@@ -75,12 +79,18 @@ struct CrushResult {
   std::size_t spheres = 0, bonds = 0, brokenBonds = 0, tensionBreaks = 0, shearBreaks = 0;
   int fragments = 0;             ///< bond-graph components at the end
   double meanCoordination = 0;   ///< 2 bonds / spheres of the initial agglomerate
-  double radiusScale = 1;        ///< factor applied by removeOverlaps (1 = none)
+  double radiusScale = 1;        ///< 1 − the largest relative radius reduction of removeOverlaps (1 = none)
   FragmentPattern pattern;       ///< fragment classification at the end of the run
   double timestep = 0;
   std::int64_t steps = 0;
   Table curve;                   ///< axial_displacement, top_force, bottom_force, broken_bonds
 };
+
+/// Makes each agglomerate's shear strength come from the same standard-normal draw z as its tensile
+/// strength: τ̄c = shearMean + shearSd · z with z = (σ̄c − tensileMean)/tensileSd (z = 0 if tensileSd = 0);
+/// bonds outside agglomerates are left alone. Seed ch. 6 (Table 6.1): "both values were assumed equal";
+/// model key bond.correlated_strengths = 1 applies it in crushAgglomerate.
+void correlateShearStrengths(Bonds& bonds, double tensileMean, double tensileSd, double shearMean, double shearSd);
 
 /// Crushes one agglomerate (spheres + bonds) with the model's contact law, [bond] properties (one
 /// strength draw for the agglomerate) and effects.
@@ -104,6 +114,7 @@ struct CrushStudyOptions {
   packing::RandomCountRule countRule = packing::RandomCountRule::MinRadius;  ///< Random: sphere count
                                  ///< rule (MinRadius reproduces the seed's Table 7.2 counts, docs/packing.md)
   double density = 2650.0;       ///< kg/m^3 sub-sphere density
+  packing::OverlapRemoval overlapPolicy = packing::OverlapRemoval::PerSphere;  ///< Random: overlap removal
 };
 
 /// `count` agglomerates of random diameter (seeded), each with its own strength draw, crushed one

@@ -55,7 +55,8 @@ struct SpecimenOptions {
 /// contacts of bonded sub-spheres start with locked-in forces: with the seed's kn = 8e6 N/m a 5 %-of-Rmin
 /// overlap at Rmin = 0.045 mm is 18 N, ~4x a 750 MPa parallel bond's strength, and bonds break at rest.
 /// Bonds are kept (a bonded pair left with a small gap starts at zero bond force). Returns the largest
-/// relative radius reduction.
+/// relative radius reduction. Same as packing::removeSubSphereOverlaps(a, OverlapRemoval::PerSphere), the one
+/// overlap policy also used by single-particle crushing.
 double removeInitialOverlaps(packing::Agglomerate& a);
 
 /// A scene plus the grain <-> particle bookkeeping the trackers need.

@@ -33,6 +33,10 @@ class ColumnModel final : public Simulator {
   Recording run(const ModelState& state) const override;
   std::set<std::string> predicts() const override;
   std::set<std::string> supportsEffects() const override;
+  /// wall_friction, gravity, viscous_damping: not hertz_contact, whose e^{3/2} curvature the
+  /// phenomenological densification term e_h can absorb (fabric stiffening of a loose packing gives
+  /// linear-contact DEM oedometer curves local log-log slopes of 1–6, more than Hertz's 1.5).
+  std::set<std::string> faithfulEffects() const override;
   std::map<std::string, ParamRange> baselineParameters() const override;
 
   /// Bottom/top stress ratio of a Janssen column, closed form exp(−2 μ_w K H / R) (no weight).

@@ -36,6 +36,18 @@ struct DiagnoseOptions {
   int screenFitEvaluations = 60; ///< short joint fit per candidate when ranking (0 = probe grid only)
   int refineIterations = 3;      ///< Levenberg–Marquardt iterations of the high-fidelity stage
   double refineStep = 0.03;      ///< finite-difference step (normalised coordinates) of that stage
+  /// DEM screening (high-fidelity stage): candidates the screening model cannot test faithfully
+  /// (Simulator::faithfulEffects) are probed with the DEM (2 runs each, one batch), fitted jointly
+  /// when they remove ≥ minPredictedGain, kept by the same ΔBIC + held-out rule.
+  bool demScreen = true;
+  int demScreenIterations = 2;   ///< Levenberg–Marquardt iterations of a DEM-screened candidate's fit
+  /// DEM stage: floor each observable's scale by the DEM's chaotic run-to-run variability (one
+  /// extra run: the baseline with its stiffness × (1 + 1e-4)).
+  bool demChaosFloor = true;
+  /// DEM stage of an oedometer: also calibrate the grain friction (always done with the DEM alone).
+  /// Off by default: on the concealed Hertz case it moved μ 0.50 -> 0.45 (truth 0.54) and raised the
+  /// misfit once the chaos floor was applied: the oedometer response does not identify μ.
+  bool demFitFriction = false;
   MisfitOptions misfit;
   ObservableOptions observables;
 };
@@ -83,11 +95,15 @@ struct Refinement {
   std::vector<Mismatch> mismatches;  ///< located with the high-fidelity baseline
   double deltaBic = 0;         ///< BIC(baseline) − BIC(final) with the high-fidelity misfits
   bool confirmed = true;       ///< ΔBIC > threshold (or nothing to confirm)
+  bool nestedFitFailed = false; ///< the fit with the effects ended worse than the baseline (an optimiser failure; note says so)
   int simulations = 0;
   double seconds = 0;
   std::string note;
   ObservableSet baselineObs, finalObs;
   std::set<std::string> compared;
+  /// Per observable: RMS/√2 of the difference between the DEM baseline and the same run with its
+  /// stiffness changed by 1e-4 (the DEM's chaotic run-to-run variability), used as a floor of s_o.
+  std::map<std::string, double> chaosScale;
 };
 
 struct Diagnosis {

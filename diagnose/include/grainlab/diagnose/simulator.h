@@ -37,6 +37,12 @@ class Simulator {
   virtual std::set<std::string> predicts() const = 0;
   /// Effects this simulator can switch on (registry names).
   virtual std::set<std::string> supportsEffects() const = 0;
+  /// Effects whose signature this model reproduces faithfully enough for its own test to be trusted.
+  /// A second (high-fidelity) forward model re-screens the others (diagnosis.h, "DEM screening").
+  virtual std::set<std::string> faithfulEffects() const { return supportsEffects(); }
+  /// True for a forward model whose single run costs seconds or more (the DEM): diagnose then skips
+  /// the Nelder–Mead screening with it and uses its Levenberg–Marquardt / probe stage directly.
+  virtual bool expensive() const { return false; }
   /// Baseline parameters it takes, with their calibration bounds (name -> [lo, hi]) and whether
   /// they are fitted in log space.
   struct ParamRange { double lo, hi, initial; bool logScale; std::string unit; std::string doc; };

@@ -71,10 +71,13 @@ struct ForceOptions {
   bool cone = true;               ///< false: unconstrained (minimum-norm) least squares
   bool forceBalance = true;
   bool momentBalance = true;
-  double balanceSigma = 0;        ///< N; 0 => balanceRelativeSigma × F0, F0 = median |σ̄_g|·V_g/R_g
+  /// true: force and moment balance are exact (hard constraints E f = 0, the solution is sought in the
+  /// null space of E; better conditioned, ADMM converges); false: weighted rows with balanceSigma.
+  bool exactBalance = true;
+  double balanceSigma = 0;        ///< N (exactBalance = false); 0 => balanceRelativeSigma × F0, F0 = median |σ̄_g|·V_g/R_g
   double balanceRelativeSigma = 1e-3;
   double stressSigmaFloor = 0;    ///< Pa; 0 => 1e-6 × max |σ̄| (used for zero covariances)
-  int maxIterations = 5000;       ///< ADMM
+  int maxIterations = 20000;      ///< ADMM
   double tolerance = 1e-7;        ///< ADMM relative primal/dual tolerance
   double rankTolerance = 1e-10;   ///< on the eigenvalues of the normal matrix, relative to the largest
   double identifiabilityTolerance = 1e-3;

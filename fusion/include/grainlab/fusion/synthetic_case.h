@@ -43,6 +43,51 @@ struct SyntheticForceCase {
 /// Builds and relaxes the packing. Unstable / Value errors from the DEM engine propagate.
 SyntheticForceCase makeDemForceCase(const SyntheticForceOptions& options = {});
 
+/// A random polydisperse packing in a rigid box loaded oedometrically (grainlab::dem, Hertz–Mindlin with
+/// Coulomb friction, local damping, no gravity), relaxed to static equilibrium at several axial strains:
+///  1. packing::packRandom fills the box (radii uniform in [rmin, rmax], `grains` spheres), then
+///     dem::removeInitialOverlaps makes it overlap-free (the most overlapped pairs just touch);
+///  2. every radius grows by (1 + preStrain); the walls x_max, y_max and the top platen are servo-
+///     controlled to `confiningStress` (isotropic consolidation) until the wall stresses are within 1 %,
+///     then fixed, and the packing is relaxed;
+///  3. for each axial strain (cumulative, ascending) the top platen moves down at constant speed until
+///     the strain is reached, then the packing is relaxed until max |net force| / mean contact force is
+///     below `imbalanceTolerance`; the contact snapshot is the truth of that step.
+/// The side walls and the bottom platen are fixed (zero lateral strain: an oedometer).
+struct OedometerCaseOptions {
+  int grains = 250;                  ///< spheres requested from the random packing
+  double rmin = 0.15e-3, rmax = 0.30e-3;  ///< m, radii uniform in [rmin, rmax]
+  double porosity = 0.38;            ///< sets the box size: V_box = grains <V_sphere> / (1 − porosity)
+  double preStrain = 0;              ///< radius growth before the consolidation
+  double confiningStress = 1e6;      ///< Pa, isotropic consolidation stress (servo walls)
+  std::vector<double> axialStrains = {5e-4, 1e-3, 2e-3};  ///< top-platen strains (cumulative)
+  double shearModulus = 44e9;        ///< Pa (α-quartz aggregate, Hill average)
+  double poisson = 0.08;
+  double friction = 0.5;             ///< grain–grain and grain–wall Coulomb μ
+  double density = 2650;             ///< kg/m³
+  double localDamping = 0.7;
+  double imbalanceTolerance = 1e-6;  ///< per relaxed state
+  long loadingSteps = 4000;          ///< steps of platen motion per strain increment
+  long maxRelaxSteps = 400000;       ///< per relaxed state (Value error if not reached)
+  std::uint64_t seed = 1;
+};
+
+struct OedometerState {
+  double axialStrain = 0;            ///< top-platen strain of this state
+  double axialStress = 0;            ///< Pa, top-platen normal force / box cross-section
+  SyntheticForceCase truth;          ///< grains (Love–Weber stress), contacts, true forces, wall loads
+};
+
+struct OedometerCase {
+  Vec3 boxMin = Vec3::Zero(), boxMax = Vec3::Zero();  ///< consolidated box (the top platen moves down from boxMax.z)
+  std::vector<OedometerState> states;                 ///< one per axial strain
+  int rattlers = 0;                                   ///< grains without contacts in the last state
+};
+
+/// Builds and loads the specimen. Value errors for bad options; Unstable / Value from the DEM engine;
+/// Numerical error when a state does not relax within maxRelaxSteps.
+OedometerCase makeOedometerCase(const OedometerCaseOptions& options = {});
+
 /// Top-`fraction` strongest forces (by magnitude) of `truth` and of `estimate`: |both| / |truth set|.
 double strongChainOverlap(const std::vector<Vec3>& truth, const std::vector<Vec3>& estimate, double fraction = 0.1);
 

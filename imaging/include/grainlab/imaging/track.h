@@ -17,8 +17,11 @@
 ///    grains, which move differently. The smoothed grey above the pore level is split between labels
 ///    in proportion to their blurred indicators (sigma `partitionSigma`); grain a's template is its
 ///    own share of scan 0, its target its share of scan 1 with the neighbours' indicators moved by
-///    their first-pass motions (all grains together, Jacobi). Each track gets a noise sigma of its
-///    rotation and translation from the Gauss-Newton covariance.
+///    their first-pass motions (all grains together, Jacobi). With `symmetric` (default) the pass is
+///    also run from scan 1 back to scan 0 (scan-1 labels split the grey) and the forward motion and
+///    the inverted backward one are averaged. Each track gets a noise sigma of its rotation and
+///    translation from the Gauss-Newton covariance. (The precision any unbiased tracker can reach is
+///    given by motion_bound.h.)
 /// 5. Fracture: an unmatched scan-0 grain whose displaced footprint holds >= fragmentMinOverlap of
 ///    each of >= 2 unmatched scan-1 labels is reported fractured with those fragments.
 #pragma once
@@ -34,6 +37,9 @@ struct TrackOptions {
   double volumeTolerance = 0.25;  ///< max relative volume change of a match
   bool refine = true;             ///< rigid registration of each grain's sub-volume
   int registrationIterations = 30;
+  /// Gauss-Newton stops when a step is below both (rotation in rad, translation in voxels)
+  double convergenceRotation = 1e-4;
+  double convergenceTranslation = 1e-3;
   bool robust = true;             ///< Tukey biweights in the registration (neighbours near contacts are outliers)
   double registrationSigma = 1.0; ///< voxels: Gaussian pre-smoothing of the grey volumes for registration
   double anisotropyMin = 0.04;    ///< min relative gap between principal moments for a reliable axis-based rotation
@@ -45,6 +51,26 @@ struct TrackOptions {
   /// scan 0 or moved to scan 1 (neighbours at their own motions), are dropped; 0 = keep every sample
   /// and weight both grey images by the shares instead.
   double neighbourShareMin = 0.0;
+  /// Joint pass solved by inverse-compositional Gauss-Newton (Jacobian from the template's gradient,
+  /// one interpolation per sample and iteration instead of seven). Measured variant, off: same
+  /// median, larger p95 (docs/imaging.md).
+  bool jointInverseCompositional = false;
+  /// IC joint pass: Jacobian from the gradient of the template's noise-free model (contrast x the
+  /// grain's blurred label indicator) instead of the noisy template. Measured variant, off (worse max).
+  bool jointModelJacobian = false;
+  double jointGradientMin = 0.0;  ///< IC joint pass: samples need |template gradient| >= this x contrast per voxel
+  double jointDataSigma = 0.0;    ///< voxels: smoothing of the grey for the joint pass (0 = registrationSigma)
+  /// Joint pass run both ways (scan 0 -> 1 split by the scan-0 labels, scan 1 -> 0 split by the
+  /// scan-1 labels) and the two motions averaged: independent segmentation errors of the two scans
+  bool symmetric = true;
+  /// Model-based pass (replaces the neighbour-compensated pass when > 0): sweeps of registering each
+  /// grain's noise-free model (blurred label indicator x contrast, neighbours rendered at their
+  /// motions and subtracted) to both scans, motion W1 W0^-1; 0 = off (default: the labels' misfit at
+  /// contacts does not cancel, max error 2x the joint pass, docs/imaging.md).
+  int modelSweeps = 0;
+  double modelSigma = 0.0;        ///< voxels: blur of the label indicators of the model (0 = partitionSigma)
+  double modelDataSigma = 1.0;    ///< voxels: Gaussian smoothing of the grey for the model pass (0 = raw grey)
+  double modelGradientMin = 0.01; ///< per voxel: model samples need |grad B| above this (B in [0, 1])
 };
 
 struct GrainTrack {
