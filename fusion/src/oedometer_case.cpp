@@ -9,29 +9,12 @@
 #include "grainlab/dem/simulation.h"
 #include "grainlab/dem/specimen.h"
 #include "grainlab/fusion/synthetic_case.h"
+#include "dem_force_case.h"
 #include "grainlab/packing/random_packing.h"
 #include "grainlab/packing/shape.h"
 
 namespace grainlab::fusion {
 namespace {
-
-double imbalanceOf(const std::vector<dem::ContactInfo>& cs, std::size_t nParticles) {
-  std::vector<Vec3> net(nParticles, Vec3::Zero());
-  double sum = 0;
-  for (const dem::ContactInfo& c : cs) {
-    if (c.j >= 0) {
-      net[c.j] += c.force;
-      net[c.i] -= c.force;
-    } else {
-      net[c.i] += c.force;
-    }
-    sum += c.force.norm();
-  }
-  if (cs.empty() || !(sum > 0)) return 1e300;
-  double mx = 0;
-  for (const Vec3& v : net) mx = std::max(mx, v.norm());
-  return mx / (sum / cs.size());
-}
 
 // Runs until the imbalance is below tol; returns the steps made (Numerical error past maxSteps).
 long relax(dem::Simulation& sim, std::size_t np, double tol, long maxSteps, double strain) {
@@ -41,7 +24,7 @@ long relax(dem::Simulation& sim, std::size_t np, double tol, long maxSteps, doub
   while (steps < maxSteps) {
     sim.run(chunk);
     steps += chunk;
-    ratio = imbalanceOf(sim.contacts(), np);
+    ratio = detail::contactImbalance(sim.contacts(), np);
     if (ratio < tol) return steps;
   }
   throw Error(Error::Info{ErrorKind::Numerical, "oedometer case", "imbalance", std::to_string(ratio),
@@ -51,47 +34,7 @@ long relax(dem::Simulation& sim, std::size_t np, double tol, long maxSteps, doub
 }
 
 SyntheticForceCase snapshot(const dem::Simulation& sim) {
-  SyntheticForceCase out;
-  const std::vector<dem::ContactInfo> cs = sim.contacts();
-  const dem::Particles& P = sim.scene().particles;
-  const std::size_t np = P.size();
-  out.grains.resize(np);
-  for (std::size_t g = 0; g < np; ++g) {
-    ForceGrain& gr = out.grains[g];
-    gr.centroid = P.position(static_cast<Index>(g));
-    gr.radius = P.radius[g];
-    gr.volume = 4.0 / 3.0 * std::numbers::pi * gr.radius * gr.radius * gr.radius;
-  }
-  const std::size_t nw = sim.scene().walls.size();
-  std::vector<Vec3> wallLoad(nw, Vec3::Zero());
-  for (const dem::ContactInfo& c : cs) {
-    ForceContact k;
-    k.point = c.point;
-    k.normal = c.normal;
-    if (c.j >= 0) {
-      k.a = static_cast<int>(c.j);
-      k.b = static_cast<int>(c.i);
-    } else {
-      k.a = static_cast<int>(c.i);
-      k.b = -1;
-      k.boundary = static_cast<int>(c.wall);
-      wallLoad[c.wall] -= c.force;
-    }
-    out.contacts.push_back(k);
-    out.trueForce.push_back(c.force);
-  }
-  const std::vector<Vector6d> s = loveWeberStress(out.grains, out.contacts, out.trueForce);
-  for (std::size_t g = 0; g < np; ++g) out.grains[g].stress = s[g];
-  double scale = 0;
-  for (const Vec3& w : wallLoad) scale = std::max(scale, w.norm());
-  for (std::size_t w = 0; w < nw; ++w) {
-    BoundaryLoad b;
-    b.boundary = static_cast<int>(w);
-    b.force = wallLoad[w];
-    b.sigma = Vec3::Constant(std::max(1e-6 * scale, 1e-12));
-    out.loads.push_back(b);
-  }
-  out.imbalanceRatio = imbalanceOf(cs, np);
+  SyntheticForceCase out = detail::forceCaseFromSimulation(sim);
   out.steps = sim.stepCount();
   return out;
 }
@@ -174,7 +117,7 @@ OedometerCase makeOedometerCase(const OedometerCaseOptions& o) {
       double worst = 0;
       for (int w : {1, 3, 5})
         worst = std::max(worst, std::abs(sim.wallForces()[w].normalForce / sim.scene().walls[w].servo.area - o.confiningStress));
-      if (worst < 0.01 * o.confiningStress && imbalanceOf(sim.contacts(), np) < 1e-3) { ok = true; break; }
+      if (worst < 0.01 * o.confiningStress && detail::contactImbalance(sim.contacts(), np) < 1e-3) { ok = true; break; }
     }
     if (!ok)
       throw Error(Error::Info{ErrorKind::Numerical, "oedometer case", "confiningStress", std::to_string(o.confiningStress),

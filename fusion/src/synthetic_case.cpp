@@ -9,11 +9,12 @@
 #include "grainlab/core/error.h"
 #include "grainlab/dem/registry.h"
 #include "grainlab/dem/simulation.h"
+#include "dem_force_case.h"
 
 namespace grainlab::fusion {
-namespace {
+namespace detail {
 
-double imbalance(const std::vector<dem::ContactInfo>& cs, std::size_t nParticles) {
+double contactImbalance(const std::vector<dem::ContactInfo>& cs, std::size_t nParticles) {
   std::vector<Vec3> net(nParticles, Vec3::Zero());
   double sum = 0;
   for (const dem::ContactInfo& c : cs) {
@@ -31,7 +32,53 @@ double imbalance(const std::vector<dem::ContactInfo>& cs, std::size_t nParticles
   return mx / (sum / cs.size());
 }
 
-}  // namespace
+
+SyntheticForceCase forceCaseFromSimulation(const dem::Simulation& sim) {
+  SyntheticForceCase out;
+  const std::vector<dem::ContactInfo> cs = sim.contacts();
+  const dem::Particles& P = sim.scene().particles;
+  const std::size_t np = P.size();
+  out.grains.resize(np);
+  for (std::size_t g = 0; g < np; ++g) {
+    ForceGrain& gr = out.grains[g];
+    gr.centroid = P.position(static_cast<Index>(g));
+    gr.radius = P.radius[g];
+    gr.volume = 4.0 / 3.0 * std::numbers::pi * gr.radius * gr.radius * gr.radius;
+  }
+  const std::size_t nw = sim.scene().walls.size();
+  std::vector<Vec3> wallLoad(nw, Vec3::Zero());
+  for (const dem::ContactInfo& c : cs) {
+    ForceContact k;
+    k.point = c.point;
+    k.normal = c.normal;
+    if (c.j >= 0) {
+      k.a = static_cast<int>(c.j);
+      k.b = static_cast<int>(c.i);
+    } else {
+      k.a = static_cast<int>(c.i);
+      k.b = -1;
+      k.boundary = static_cast<int>(c.wall);
+      wallLoad[c.wall] -= c.force;
+    }
+    out.contacts.push_back(k);
+    out.trueForce.push_back(c.force);
+  }
+  const std::vector<Vector6d> s = loveWeberStress(out.grains, out.contacts, out.trueForce);
+  for (std::size_t g = 0; g < np; ++g) out.grains[g].stress = s[g];
+  double scale = 0;
+  for (const Vec3& w : wallLoad) scale = std::max(scale, w.norm());
+  for (std::size_t w = 0; w < nw; ++w) {
+    BoundaryLoad b;
+    b.boundary = static_cast<int>(w);
+    b.force = wallLoad[w];
+    b.sigma = Vec3::Constant(std::max(1e-6 * scale, 1e-12));
+    out.loads.push_back(b);
+  }
+  out.imbalanceRatio = contactImbalance(cs, np);
+  return out;
+}
+
+}  // namespace detail
 
 SyntheticForceCase makeDemForceCase(const SyntheticForceOptions& o) {
   if (o.nx < 1 || o.ny < 1 || o.nz < 1) throwValue("synthetic force case", "lattice", "<1", "lattice sizes must be >= 1", ">= 1");
@@ -77,47 +124,14 @@ SyntheticForceCase makeDemForceCase(const SyntheticForceOptions& o) {
   while (out.steps < o.maxSteps) {
     sim.run(chunk);
     out.steps += chunk;
-    ratio = imbalance(sim.contacts(), np);
+    ratio = detail::contactImbalance(sim.contacts(), np);
     if (ratio < o.imbalanceTolerance) break;
   }
   out.imbalanceRatio = ratio;
-  const std::vector<dem::ContactInfo> cs = sim.contacts();
-  const dem::Particles& P = sim.scene().particles;
-  out.grains.resize(np);
-  for (std::size_t g = 0; g < np; ++g) {
-    ForceGrain& gr = out.grains[g];
-    gr.centroid = P.position(static_cast<Index>(g));
-    gr.radius = P.radius[g];
-    gr.volume = 4.0 / 3.0 * std::numbers::pi * gr.radius * gr.radius * gr.radius;
-  }
-  std::vector<Vec3> wallLoad(6, Vec3::Zero());
-  for (const dem::ContactInfo& c : cs) {
-    ForceContact k;
-    k.point = c.point;
-    k.normal = c.normal;
-    if (c.j >= 0) {
-      k.a = static_cast<int>(c.j);
-      k.b = static_cast<int>(c.i);
-    } else {
-      k.a = static_cast<int>(c.i);
-      k.b = -1;
-      k.boundary = static_cast<int>(c.wall);
-      wallLoad[c.wall] -= c.force;
-    }
-    out.contacts.push_back(k);
-    out.trueForce.push_back(c.force);
-  }
-  const std::vector<Vector6d> s = loveWeberStress(out.grains, out.contacts, out.trueForce);
-  for (std::size_t g = 0; g < np; ++g) out.grains[g].stress = s[g];
-  double scale = 0;
-  for (const Vec3& w : wallLoad) scale = std::max(scale, w.norm());
-  for (int w = 0; w < 6; ++w) {
-    BoundaryLoad b;
-    b.boundary = w;
-    b.force = wallLoad[w];
-    b.sigma = Vec3::Constant(std::max(1e-6 * scale, 1e-12));
-    out.loads.push_back(b);
-  }
+  const long steps = out.steps;
+  out = detail::forceCaseFromSimulation(sim);
+  out.steps = steps;
+  out.imbalanceRatio = ratio;
   return out;
 }
 
