@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fcntl.h>
@@ -245,10 +246,14 @@ class FrameWriter {
     for (std::size_t k = 0; k < p.size(); ++k) {
       pos[k] = p.position(k);
       vel[k] = p.velocity(k);
-      disp[k] = pos[k] - mInitial[static_cast<std::size_t>(p.id[k])];
+      const auto pid = static_cast<std::size_t>(p.id[k]);
+      // particles added after the writer was made (the membrane's spheres): displacement from the
+      // first frame that shows them (reading mInitial past its end was found by ASan)
+      if (pid >= mInitial.size()) mInitial.resize(pid + 1, Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
+      if (std::isnan(mInitial[pid].x())) mInitial[pid] = pos[k];
+      disp[k] = pos[k] - mInitial[pid];
       Eigen::AngleAxisd aa(p.orientation(k).normalized());
       rot[k] = aa.angle() * aa.axis();
-      const auto pid = static_cast<std::size_t>(p.id[k]);
       if (pid >= mSpec.grainOfParticleId.size()) {  // a membrane sphere
         grain[k] = -1;
         fractured[k] = 0;
