@@ -34,19 +34,6 @@ using namespace grainlab;
 using namespace grainlab::imaging;
 
 namespace {
-std::map<int, int> matchLabels(const LabelVolume& truth, const LabelVolume& seg) {
-  std::map<std::pair<int, int>, std::int64_t> ov;
-  std::map<int, std::int64_t> tn, sn;
-  for (std::size_t n = 0; n < truth.size(); ++n) {
-    if (truth[n]) tn[truth[n]]++;
-    if (seg[n]) sn[seg[n]]++;
-    if (truth[n] && seg[n]) ov[{truth[n], seg[n]}]++;
-  }
-  std::map<int, int> m;
-  for (auto [k, c] : ov)
-    if (2 * c > tn[k.first] && 2 * c > sn[k.second]) m[k.first] = k.second;
-  return m;
-}
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -100,7 +87,7 @@ int main(int argc, char** argv) {
     if (cache) { save(std::string(cache) + "_labels0.bin", a.labels); save(std::string(cache) + "_labels1.bin", b.labels); }
   }
   const double tSeg = secs(t);
-  auto m0 = matchLabels(s.scan0.labels, a.labels), m1 = matchLabels(s.scan1.labels, b.labels);
+  auto m0 = matchLabelsByOverlap(s.scan0.labels, a.labels), m1 = matchLabelsByOverlap(s.scan1.labels, b.labels);
   // truth inertia of every scan-0 grain (shape-agnostic "non-spherical" criterion)
   GrainTableOptions go;
   go.inscribed = false;

@@ -2,6 +2,8 @@
 /// @brief Synthetic packed-grain tomography with truth (see synth.h).
 #include "grainlab/imaging/synth.h"
 
+#include <map>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -693,6 +695,23 @@ Table truthTable(const SynthScan& scan, const std::vector<SynthContact>& contact
               g.centroid.z(), g.voxelVolume, g.touchesBoundary ? 1.0 : 0.0, double(g.parentId)});
   }
   return t;
+}
+
+std::map<int, int> matchLabelsByOverlap(const LabelVolume& truth, const LabelVolume& labels) {
+  if (truth.size() != labels.size())
+    throwValue("labels", "dimensions", std::to_string(labels.size()) + " voxels", "segmentation and truth differ in size",
+               std::to_string(truth.size()) + " voxels");
+  std::map<std::pair<int, int>, std::int64_t> overlap;
+  std::map<int, std::int64_t> nTruth, nLabel;
+  for (std::size_t n = 0; n < truth.size(); ++n) {
+    if (truth[n]) nTruth[truth[n]]++;
+    if (labels[n]) nLabel[labels[n]]++;
+    if (truth[n] && labels[n]) overlap[{truth[n], labels[n]}]++;
+  }
+  std::map<int, int> m;
+  for (const auto& [k, c] : overlap)
+    if (2 * c > nTruth[k.first] && 2 * c > nLabel[k.second]) m[k.first] = k.second;
+  return m;
 }
 
 }  // namespace grainlab::imaging

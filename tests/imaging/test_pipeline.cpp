@@ -18,20 +18,6 @@ using namespace grainlab::imaging;
 
 namespace {
 
-/// One-to-one matching truth id -> label id: each holds > 50 % of the other's voxels.
-std::map<int, int> matchLabels(const LabelVolume& truth, const LabelVolume& seg) {
-  std::map<std::pair<int, int>, std::int64_t> ov;
-  std::map<int, std::int64_t> tn, sn;
-  for (std::size_t n = 0; n < truth.size(); ++n) {
-    if (truth[n]) tn[truth[n]]++;
-    if (seg[n]) sn[seg[n]]++;
-    if (truth[n] && seg[n]) ov[{truth[n], seg[n]}]++;
-  }
-  std::map<int, int> m;
-  for (auto [k, c] : ov)
-    if (2 * c > tn[k.first] && 2 * c > sn[k.second]) m[k.first] = k.second;
-  return m;
-}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -57,7 +43,7 @@ TEST(Pipeline, TouchingSpheres200AtSnr5MeetsIssueTargets) {
 
   SegmentOptions sopt;
   SegmentResult seg = segmentGrains(truth.scan0.grey, sopt);
-  auto match = matchLabels(truth.scan0.labels, seg.labels);
+  auto match = matchLabelsByOverlap(truth.scan0.labels, seg.labels);
   auto grains = measureGrains(seg.labels, {}, &truth.scan0.grey);
   std::map<int, const GrainRecord*> byId;
   for (const auto& g : grains) byId[g.id] = &g;

@@ -193,3 +193,17 @@ TEST(Synth, TruthTableColumns) {
   for (std::size_t c = 0; c < head.size(); ++c) EXPECT_EQ(t.columns()[c], head[c]);
   EXPECT_EQ(t.rows(), 5u);
 }
+
+TEST(Synth, MatchLabelsByOverlapIsOneToOne) {
+  LabelVolume truth(4, 1, 1), seg(4, 1, 1);
+  // truth: 1 1 2 2; seg: 5 5 5 7 -> 1 matches 5 (2 of 2, 2 of 3 voxels); 2 shares 1 voxel with 5 and 1 with 7: no match
+  truth[0] = truth[1] = 1;
+  truth[2] = truth[3] = 2;
+  seg[0] = seg[1] = seg[2] = 5;
+  seg[3] = 7;
+  const auto m = matchLabelsByOverlap(truth, seg);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m.at(1), 5);
+  LabelVolume other(3, 1, 1);
+  EXPECT_THROW(matchLabelsByOverlap(truth, other), Error);
+}

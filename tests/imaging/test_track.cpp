@@ -14,23 +14,6 @@
 using namespace grainlab;
 using namespace grainlab::imaging;
 
-namespace {
-/// truth id -> segmented id by majority overlap (> 50 % both ways)
-std::map<int, int> matchLabels(const LabelVolume& truth, const LabelVolume& seg) {
-  std::map<std::pair<int, int>, std::int64_t> ov;
-  std::map<int, std::int64_t> tn, sn;
-  for (std::size_t n = 0; n < truth.size(); ++n) {
-    if (truth[n]) tn[truth[n]]++;
-    if (seg[n]) sn[seg[n]]++;
-    if (truth[n] && seg[n]) ov[{truth[n], seg[n]}]++;
-  }
-  std::map<int, int> m;
-  for (auto [k, c] : ov)
-    if (2 * c > tn[k.first] && 2 * c > sn[k.second]) m[k.first] = k.second;
-  return m;
-}
-}  // namespace
-
 TEST(Track, EllipsoidsTranslationRotationAndFracture) {
   // Issue-3 tracking targets on a phantom inside the "Done when" range (radii 14-18 voxels, SNR 5);
   // the >= 200-grain statistics are in bench/imaging (bench_imaging_track) and docs/imaging.md.
@@ -49,7 +32,7 @@ TEST(Track, EllipsoidsTranslationRotationAndFracture) {
   SegmentOptions sg;
   sg.watershed.mergeRatio = 0;
   SegmentResult a = segmentGrains(s.scan0.grey, sg), b = segmentGrains(s.scan1.grey, sg);
-  auto m0 = matchLabels(s.scan0.labels, a.labels), m1 = matchLabels(s.scan1.labels, b.labels);
+  auto m0 = matchLabelsByOverlap(s.scan0.labels, a.labels), m1 = matchLabelsByOverlap(s.scan1.labels, b.labels);
   TrackResult tr = trackGrains(a.labels, b.labels, {}, &s.scan0.grey, &s.scan1.grey);
   std::map<int, const GrainTrack*> byId0;
   for (const auto& t : tr.tracks) byId0[t.id0] = &t;

@@ -15,6 +15,7 @@
 /// (voxel (i,j,k) centre = origin + (i,j,k) * voxelSize).
 #pragma once
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -124,5 +125,10 @@ SynthResult synthesizePacking(const SynthOptions& options);
 /// coordination_number (from `contacts` with gap <= certainGap, m), then shape, radius_a/b/c,
 /// quaternion qw,qx,qy,qz, centroid_x/y/z, voxel_volume, touches_boundary, parent_id.
 Table truthTable(const SynthScan& scan, const std::vector<SynthContact>& contacts, double certainGap);
+
+/// One-to-one matching of a segmentation against the truth labels (same dimensions): truth id ->
+/// label id where each holds more than 50 % of the other's voxels. Truth ids left out have no such
+/// partner (lost, merged or split). Background (0) is never matched.
+std::map<int, int> matchLabelsByOverlap(const LabelVolume& truth, const LabelVolume& labels);
 
 }  // namespace grainlab::imaging
