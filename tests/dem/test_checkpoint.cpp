@@ -521,30 +521,7 @@ TEST(Checkpoint, ResumeRefusesOtherInputs) {
 }
 
 TEST(Checkpoint, SingleParticleWithBreakingBondsResumes) {
-  Experiment e;
-  e.test = TestKind::SingleParticle;
-  e.specimen.radius = 1e-3;
-  e.specimen.height = 0.7e-3;
-  e.axialStrainRate = 50.0;
-  Scan s;
-  s.file = "scan_000.csv";
-  s.ids = {1};
-  s.positions = {Vec3(0, 0, 0.35e-3)};
-  s.radii = {0.35e-3};
-  e.scans = {s};
-  e.curves = Table({"axial_strain", "top_force"});
-  for (int k = 1; k <= 30; ++k) e.curves.addRow({0.005 * k, 0.0});
-  Model m;
-  m.setGrains("agglomerates");
-  m.set("specimen.sub_radius", 0.07e-3);
-  m.set("contact.contact_modulus", 70e9);
-  m.set("contact.wall_stiffness", 2e7);
-  m.set("bond.modulus", 70e9);
-  m.set("bond.tensile_strength_mean", 100e6);
-  m.set("bond.shear_strength_mean", 100e6);
-  m.set("bond.tensile_strength_sd", 10e6);
-  m.set("bond.shear_strength_sd", 10e6);
-  m.set("time.density_scaling", 1e4);
+  auto [e, m] = demtest::singleAgglomerateCrushCase();
   const SimulationResult ref = runExperiment(e, m, RunOptions{});
   ASSERT_TRUE(ref.completed);
   ASSERT_FALSE(ref.breaks.empty());
