@@ -8,6 +8,9 @@
 #include <regex>
 #include <cstdlib>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>  // mallopt
+#endif
 
 #include "commands.h"
 #include "grainlab/core/error.h"
@@ -37,6 +40,14 @@ void preferPassiveOpenMpWait(char** argv) {
 int main(int argc, char** argv) {
   using namespace grainlab;
   preferPassiveOpenMpWait(argv);
+#if defined(__GLIBC__)
+  // Blocks of 1 MiB and more always come from mmap and go back to the system when freed. Without this,
+  // glibc raises its mmap threshold after the first large free (up to 32 MiB), so the DEM's pair list
+  // and contact histories, re-allocated a few times as a packing densifies, are then served from the
+  // heap and every outgrown copy stays resident: the 50k shared benchmark grew 24 MB (480 B/sphere)
+  // over 20,000 steps that way (docs/performance.md, "Memory").
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#endif
   Provenance::setCommandLine(argc, argv);
   CLI::App app{"grainlab: particle-level mechanics of granular materials (CT imaging, agglomerates, bonded DEM, 3DXRD)",
                "grainlab"};
