@@ -41,6 +41,7 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
   }
   mPendJ.clear();
   mPendH.clear();
+  mFifoPeak = 0;
   std::size_t pendHead = 0;
   std::size_t w = 0;  // entries of the new list committed to mJ/mHist so far
   auto put = [&](std::size_t pos, std::int32_t j, const ContactHistory& h) {
@@ -122,11 +123,15 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
         candidates(i);
         total += row.size();
       }
-      if (mJ.capacity() < total || mJ.capacity() > total + total / 4 + 64) {
+      // capacity for twice the pairs: a list that grows as the packing densifies is then never
+      // re-allocated (a re-allocation holds the old and the new copy at once: +1x the list at the
+      // peak). The part beyond size() is never written, so its pages are address space, not memory
+      // (large blocks come from mmap; apps/grainlab/main.cpp fixes the threshold at 1 MiB).
+      if (mJ.capacity() < total || mJ.capacity() > 4 * total + 4096) {
         std::vector<std::int32_t>().swap(mJ);
         std::vector<ContactHistory>().swap(mHist);
-        mJ.reserve(total);
-        mHist.reserve(total);
+        mJ.reserve(2 * total + 1024);
+        mHist.reserve(2 * total + 1024);
       }
     }
     std::int64_t oldBeg = 0;  // old row i starts here (read before mRow[i] was overwritten)
@@ -151,17 +156,28 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
       } else {
         mPendJ.insert(mPendJ.end(), row.begin(), row.end());
         mPendH.insert(mPendH.end(), mRowHist.begin(), mRowHist.end());
+        mFifoPeak = std::max(mFifoPeak, mPendJ.size());
         while (pendHead < mPendJ.size() && w < limit) { put(w, mPendJ[pendHead], mPendH[pendHead]); ++w; ++pendHead; }
-        if (pendHead == mPendJ.size()) { mPendJ.clear(); mPendH.clear(); pendHead = 0; }
+        if (pendHead == mPendJ.size()) {
+          mPendJ.clear(); mPendH.clear(); pendHead = 0;
+        } else if (pendHead >= 1024 && 2 * pendHead >= mPendJ.size()) {
+          // drop the entries already written: while the list keeps growing the FIFO never empties, and
+          // without this it would keep every entry that passed through it (up to a whole copy of the list
+          // behind the first growth, the transient peak of long runs; amortised O(1) per entry)
+          mPendJ.erase(mPendJ.begin(), mPendJ.begin() + static_cast<std::ptrdiff_t>(pendHead));
+          mPendH.erase(mPendH.begin(), mPendH.begin() + static_cast<std::ptrdiff_t>(pendHead));
+          pendHead = 0;
+        }
       }
       oldBeg = oldEnd;
       mRow[i + 1] = static_cast<std::int64_t>(w + (mPendJ.size() - pendHead));
     }
-    // the rest of the FIFO goes behind the old list's end (grows the list: one reallocation with 10 % room)
+    // the rest of the FIFO goes behind the old list's end (a list that outgrew twice its first size:
+    // one re-allocation, again with room for twice the pairs, untouched until used)
     const std::size_t total = w + (mPendJ.size() - pendHead);
     if (total > mJ.capacity()) {
-      mJ.reserve(total + total / 10);
-      mHist.reserve(total + total / 10);
+      mJ.reserve(2 * total);
+      mHist.reserve(2 * total);
     }
     while (pendHead < mPendJ.size()) { put(w, mPendJ[pendHead], mPendH[pendHead]); ++w; ++pendHead; }
     mJ.resize(w);

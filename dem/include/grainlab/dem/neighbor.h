@@ -25,6 +25,9 @@ class NeighborList {
 
   std::size_t pairCount() const { return mJ.size(); }
   std::size_t builds() const { return mBuilds; }
+  /// Most entries the in-place rebuild's overflow FIFO held at once during the last build (its memory:
+  /// 52 bytes per entry); a diagnostic for tests and docs/performance.md.
+  std::size_t fifoPeak() const { return mFifoPeak; }
   double skin() const { return mSkin; }
   // CSR half list: for particle i, pairs k in [rowStart[i], rowStart[i+1]) with partner j[k] > i
   const std::vector<std::int64_t>& rowStart() const { return mRow; }
@@ -57,6 +60,7 @@ class NeighborList {
   friend struct CheckpointAccess;  // dem/src/checkpoint.cpp: lists, histories and build references
   double mSkin = 0;
   std::size_t mBuilds = 0;
+  std::size_t mFifoPeak = 0;
   // pair list (merged in place at a rebuild: no previous-build copy, docs/performance.md "memory")
   std::vector<std::int64_t> mRow;
   std::vector<std::int32_t> mJ;
