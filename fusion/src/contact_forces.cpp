@@ -313,6 +313,77 @@ double empiricalBayesPriorScale(const VectorXd& lam, const VectorXd& proj, doubl
   return std::exp(0.5 * (lo + hi));
 }
 
+/// Empirical Bayes with a prior mean: f ~ N(Σ_k κ_k m_k, Σ_prior) on the balanced subspace. A template
+/// m_k is itself an estimate (another load step, solved with the same instrument on nearly the same
+/// contact geometry), so its error covariance is ≈ (DᵀD + ε_k I)⁻¹ in this step's eigenbasis
+/// (ε_k = 1/σ_k², σ_k its own prior σ; σ_k = 0: an exact template), scaled by κ_k²; on top, the network
+/// changes between steps by τ² I. In the eigenbasis the prior is diagonal: variance
+/// v_i = τ² + Σ_k κ_k² / (λ_i + ε_k) (the template's errors sit where the data are weak, which an
+/// isotropic τ alone would miss). With w_i = p_i/√λ_i ~ N(√λ_i Σ_k κ_k t_ki, 1 + λ_i v_i), t_k = Vᵀ m_k,
+/// −2 ln p(b | κ, τ) = Σ_i [ln(1 + λ_i v_i) + (w_i − Σ_k κ_k a_ki)²/(1 + λ_i v_i)] (a_ki = √λ_i t_ki).
+/// For a given τ, κ is the generalised least-squares fit (K × K), iterated with v (it depends on κ);
+/// τ by golden section on the profiled likelihood (fixedRel > 0: τ = fixedRel·F0). Returns τ / F0 and
+/// the prior variance v_i per eigen-direction (all m of them).
+double empiricalBayesWithTemplates(const VectorXd& lam, const VectorXd& proj, const MatrixXd& T,
+                                   const std::vector<double>& templateEps, double F0, double fixedRel, VectorXd& kappa,
+                                   VectorXd& variance) {
+  const double lmax = std::max(lam.maxCoeff(), 1e-300);
+  const int K = static_cast<int>(T.cols()), M = static_cast<int>(lam.size());
+  auto priorVar = [&](double t2, const VectorXd& k, int i) {
+    double v = t2;
+    for (int q = 0; q < K; ++q)
+      if (templateEps[q] > 0) v += k[q] * k[q] / (lam[i] + templateEps[q]);
+    return v;
+  };
+  std::vector<int> idx;
+  for (int i = 0; i < M; ++i)
+    if (lam[i] > 1e-12 * lmax) idx.push_back(i);
+  const int m = static_cast<int>(idx.size());
+  VectorXd w(m), l(m);
+  MatrixXd A(m, K);
+  for (int j = 0; j < m; ++j) {
+    const int i = idx[j];
+    l[j] = lam[i];
+    w[j] = proj[i] / std::sqrt(lam[i]);
+    A.row(j) = std::sqrt(lam[i]) * T.row(i);
+  }
+  auto profile = [&](double logTau, VectorXd& k) {
+    const double t2 = std::exp(2 * logTau) * F0 * F0;
+    k = VectorXd::Zero(K);
+    VectorXd om(m);
+    for (int pass = 0; pass < 6; ++pass) {  // κ and v(κ): fixed point from v = τ² (κ = 0)
+      for (int j = 0; j < m; ++j) om[j] = 1.0 / (1.0 + l[j] * priorVar(t2, k, idx[j]));
+      MatrixXd Mk = A.transpose() * om.asDiagonal() * A;
+      Mk.diagonal().array() += 1e-12 * std::max(Mk.diagonal().maxCoeff(), 1e-300);
+      k = Mk.ldlt().solve(A.transpose() * om.asDiagonal() * w);
+    }
+    for (int j = 0; j < m; ++j) om[j] = 1.0 / (1.0 + l[j] * priorVar(t2, k, idx[j]));
+    const VectorXd r = w - A * k;
+    double s = 0;
+    for (int j = 0; j < m; ++j) s += -std::log(om[j]) + om[j] * r[j] * r[j];
+    return s;
+  };
+  double best;
+  if (fixedRel > 0) {
+    best = std::log(fixedRel);
+  } else {
+    VectorXd k1, k2;
+    double lo = std::log(1e-3), hi = std::log(1e3);
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = profile(x1, k1), f2 = profile(x2, k2);
+    for (int it = 0; it < 60; ++it) {
+      if (f1 < f2) { hi = x2; x2 = x1; f2 = f1; x1 = hi - g * (hi - lo); f1 = profile(x1, k1); }
+      else { lo = x1; x1 = x2; f1 = f2; x2 = lo + g * (hi - lo); f2 = profile(x2, k2); }
+    }
+    best = 0.5 * (lo + hi);
+  }
+  profile(best, kappa);
+  const double t2 = std::exp(2 * best) * F0 * F0;
+  variance.resize(M);
+  for (int i = 0; i < M; ++i) variance[i] = priorVar(t2, kappa, i);
+  return std::exp(best);
+}
+
 /// Orthonormal basis of the null space of E (n columns of E; rank from a column-pivoted QR of Eᵀ).
 MatrixXd nullBasis(const MatrixXd& E, double rankTol) {
   const int n = static_cast<int>(E.cols());
@@ -352,7 +423,8 @@ int coneActiveSet(const std::vector<ForceContact>& contacts, double mu, const Ve
 /// point leaves the cones.
 bool polish(const MatrixXd& A, const VectorXd& b, const MatrixXd* E, const MatrixXd& As,
             const std::vector<ForceContact>& contacts, double mu, const VectorXd& z, VectorXd& out,
-            std::vector<std::uint8_t>& activeIdent, double rankTol, double identTol, double eps) {
+            std::vector<std::uint8_t>& activeIdent, double rankTol, double identTol, double eps,
+            const VectorXd* priorMean = nullptr) {
   const int C = static_cast<int>(contacts.size()), n = 3 * C;
   const double scale = std::max(z.cwiseAbs().maxCoeff(), 1e-300);
   std::vector<int> kind;  // 0 apex, 1 sliding, 3 interior
@@ -373,7 +445,9 @@ bool polish(const MatrixXd& A, const VectorXd& b, const MatrixXd* E, const Matri
   const VectorXd& lam = eig.eigenvalues();
   const MatrixXd& V = eig.eigenvectors();
   const double tol = rankTol * std::max(lam.maxCoeff(), 1e-300);
-  VectorXd rhs = V.transpose() * (AP.transpose() * b);
+  VectorXd lin = AP.transpose() * b;
+  if (priorMean) lin += eps * (PN.transpose() * *priorMean);  // prior eps‖f − m̄‖²
+  VectorXd rhs = V.transpose() * lin;
   // The prior eps‖f‖² is eps·I in the reduced coordinates (PN has orthonormal columns).
   for (int i = 0; i < rhs.size(); ++i) rhs[i] = lam[i] + eps > tol ? rhs[i] / (lam[i] + eps) : 0.0;
   out = PN * (V * rhs);
@@ -403,7 +477,8 @@ bool polish(const MatrixXd& A, const VectorXd& b, const MatrixXd* E, const Matri
 /// directions the data leave free).
 bool polishSparse(const SpMat& D, const VectorXd& b, const SpMat* E, const SpMat& Ds, double eps,
                   const std::vector<ForceContact>& contacts, double mu, const VectorXd& z, VectorXd& out,
-                  std::vector<std::uint8_t>& activeIdent, double rankTol, double identTol) {
+                  std::vector<std::uint8_t>& activeIdent, double rankTol, double identTol,
+                  const VectorXd* priorMean = nullptr) {
   const int C = static_cast<int>(contacts.size()), n = 3 * C;
   const double scale = std::max(z.cwiseAbs().maxCoeff(), 1e-300);
   std::vector<int> kind;
@@ -427,7 +502,9 @@ bool polishSparse(const SpMat& D, const VectorXd& b, const SpMat* E, const SpMat
   const SpMat EP = E ? SpMat(*E * P) : SpMat(0, k);
   SparseKkt kkt(H, EP);
   VectorXd y;
-  kkt.solve(DP.transpose() * b, 0.0, y, 3);
+  VectorXd linP = DP.transpose() * b;
+  if (priorMean) linP += eps * (P.transpose() * *priorMean);  // prior eps‖f − m̄‖²
+  kkt.solve(linP, 0.0, y, 3);
   out = P * y;
   // Structural identifiability in the reduced problem: null space of Ds P on E P y = 0.
   const MatrixXd Zr = P * sparseNullBasis(SpMat(Ds * P), EP, rankTol);
@@ -653,6 +730,22 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     t0 = t1;
   };
   tick("assembly");
+  // Prior-mean templates (several load steps jointly).
+  const int K = static_cast<int>(o.priorTemplates.size());
+  MatrixXd Mt(n, K);
+  for (int k = 0; k < K; ++k) {
+    const std::vector<Vec3>& t = o.priorTemplates[k];
+    if (static_cast<int>(t.size()) != C)
+      fail("priorTemplates", std::to_string(k) + " has " + std::to_string(t.size()) + " forces",
+           "a prior template needs one force per contact", std::to_string(C));
+    for (int c = 0; c < C; ++c) {
+      if (!t[c].allFinite()) fail("priorTemplates", std::to_string(k) + ", contact " + std::to_string(c), "non-finite force", "finite");
+      Mt.block<3, 1>(3 * c, k) = t[c];
+    }
+  }
+  VectorXd mbar = VectorXd::Zero(n);  // prior mean Σ κ_k m_k
+  VectorXd kappa;
+  VectorXd priorVariance, priorCoordMean;  // dense path with templates: prior diagonal in the eigenbasis V
 
   // Per path: the x-update of the ADMM, the unconstrained (prior-regularised) solution, the
   // per-contact 3×3 posterior covariance blocks, the structural null space Z, and the polish.
@@ -698,7 +791,18 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
       for (std::size_t k = 0; k < nullCols.size(); ++k) Z.col(k) = N * eig.eigenvectors().col(nullCols[k]);
     }
     for (int i = 0; i < m; ++i) lam[i] = std::max(lam[i], 0.0);
-    if (o.empiricalBayesPrior) {
+    if (K > 0) {
+      const VectorXd proj = V.transpose() * Atb;
+      const MatrixXd T = V.transpose() * Mt;  // templates in the eigenbasis (projected onto the balanced subspace)
+      std::vector<double> tEps(K, 0.0);
+      for (int k = 0; k < K && k < static_cast<int>(o.priorTemplateSigma.size()); ++k)
+        tEps[k] = o.priorTemplateSigma[k] > 0 ? 1.0 / (o.priorTemplateSigma[k] * o.priorTemplateSigma[k]) : 0.0;
+      for (int i = 0; i < m; ++i) lam[i] = std::max(lam[i], 0.0);
+      priorRel = empiricalBayesWithTemplates(lam, proj, T, tEps, F0, o.empiricalBayesPrior ? 0.0 : o.priorRelativeSigma,
+                                             kappa, priorVariance);
+      mbar = Mt * kappa;
+      priorCoordMean = T * kappa;
+    } else if (o.empiricalBayesPrior) {
       const VectorXd proj = V.transpose() * Atb;  // = Σ_i sqrt(λ_i) (u_iᵀ b) in the eigenbasis
       priorRel = empiricalBayesPriorScale(lam, proj, F0);
     }
@@ -706,8 +810,8 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     const double lmax = std::max(lam.maxCoeff(), 1e-300);
     inv.resize(m);
     for (int i = 0; i < m; ++i) {
-      lam[i] += eps;
-      inv[i] = lam[i] > o.rankTolerance * lmax || (eps > 0 && lam[i] > 0) ? 1.0 / lam[i] : 0.0;
+      lam[i] += priorVariance.size() ? 1.0 / priorVariance[i] : eps;
+      inv[i] = lam[i] > o.rankTolerance * lmax || ((eps > 0 || priorVariance.size()) && lam[i] > 0) ? 1.0 / lam[i] : 0.0;
     }
     xSolve = [&V, &lam](const VectorXd& rhs, double r, VectorXd& x) {
       VectorXd tmp = V.transpose() * rhs;
@@ -718,6 +822,9 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     polishFn = [&, exact](const VectorXd& z, VectorXd& fp, std::vector<std::uint8_t>& ai) {
       // eps = 0: the reduced LS without the prior (session-3 behaviour, what the benches measured); with
       // the empirical-Bayes prior it is then often rejected and the ADMM iterate is returned.
+      // With prior-mean templates the prior carries the other load steps' information and is not
+      // isotropic (priorVariance): the reduced LS without it would drop that, so no polish.
+      if (K > 0) return false;
       return polish(D, bD, exact ? &E : nullptr, Ds, contacts, o.friction, z, fp, ai, o.rankTolerance,
                     o.identifiabilityTolerance, 0.0);
     };
@@ -739,6 +846,14 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     // H = DᵀD + eps I; constraint E f = 0 through the KKT system.
     if (o.empiricalBayesPrior) priorRel = o.priorRelativeSigma;  // the dense eigenbasis is not available
     eps = priorRel > 0 ? 1.0 / (priorRel * priorRel * F0 * F0) : 0.0;
+    if (K > 0) {
+      // κ by the whitened data misfit min ‖b − D Σ κ_k m_k‖ (no eigenbasis for the marginal likelihood).
+      const MatrixXd DM = Dsp * Mt;
+      MatrixXd M = DM.transpose() * DM;
+      M.diagonal().array() += 1e-12 * std::max(M.diagonal().maxCoeff(), 1e-300);
+      kappa = M.ldlt().solve(DM.transpose() * bD);
+      mbar = Mt * kappa;
+    }
     SpMat H = SpMat(Dsp.transpose() * Dsp);
     double hmax = 0;
     for (int i = 0; i < n; ++i) hmax = std::max(hmax, H.coeff(i, i));
@@ -754,7 +869,7 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     };
     polishFn = [&, exact](const VectorXd& z, VectorXd& fp, std::vector<std::uint8_t>& ai) {
       return polishSparse(Dsp, bD, exact ? &Esp : nullptr, Dssp, eps, contacts, o.friction, z, fp, ai, o.rankTolerance,
-                          o.identifiabilityTolerance);
+                          o.identifiabilityTolerance, K > 0 ? &mbar : nullptr);
     };
     covBlocks = [&]() {
       kkt->factor(0.0);
@@ -771,9 +886,18 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
   sol.priorRelativeSigma = priorRel;
   sol.nullity = static_cast<int>(Z.cols());
   sol.rank = n - sol.nullity;
-  const VectorXd xls = unconstrained(Atb);
+  sol.templateCoefficients.assign(kappa.data(), kappa.data() + kappa.size());
+  // Linear term of the MAP objective ½‖D f − b‖² + ½eps‖f − m̄‖² (m̄ = 0 without templates).
+  // Dense path with templates: the prior term is Σ_i (v_iᵀx − (Tκ)_i)² / v_i in the eigenbasis.
+  const bool eigenPrior = priorVariance.size() > 0;
+  const VectorXd lin =
+      eigenPrior ? VectorXd(Atb + V * priorCoordMean.cwiseQuotient(priorVariance)) : VectorXd(Atb + eps * mbar);
+  const VectorXd xls = unconstrained(lin);
   tick("warm start");
-  auto objective = [&](const VectorXd& x) { return (Dsp * x - bD).squaredNorm() + eps * x.squaredNorm(); };
+  auto objective = [&](const VectorXd& x) {
+    if (eigenPrior) return (Dsp * x - bD).squaredNorm() + ((V.transpose() * x - priorCoordMean).array().square() / priorVariance.array()).sum();
+    return (Dsp * x - bD).squaredNorm() + eps * (x - mbar).squaredNorm();
+  };
 
   VectorXd f = xls;
   VectorXd zStar, uStar;
@@ -782,7 +906,7 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     VectorXd z, u = VectorXd::Zero(n);
     projectAll(xls, z, contacts, o.friction);
     bool conv = false;
-    sol.iterations = admm.run(Atb, z, u, rho, conv);
+    sol.iterations = admm.run(lin, z, u, rho, conv);
     sol.converged = conv;
     tick("admm");
     if (timing && kkt)
@@ -853,7 +977,7 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     for (int k = 0; k < o.bootstrap; ++k) {
       VectorXd bb = bD;
       for (int i = 0; i < bb.size(); ++i) bb[i] += nd(rng);  // whitened rows have unit noise
-      const VectorXd Atbb = Dsp.transpose() * bb;
+      const VectorXd Atbb = Dsp.transpose() * bb + (lin - Atb);
       VectorXd fb;
       if (o.cone) {
         VectorXd z = zStar, u = uStar;

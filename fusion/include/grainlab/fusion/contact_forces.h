@@ -100,6 +100,17 @@ struct ForceOptions {
   int sparseThreshold = 1500;     ///< Auto: contacts above which the sparse path is used
   /// true: the prior σ is chosen from the data (see ForceSolution::priorRelativeSigma), not fixed.
   bool empiricalBayesPrior = true;
+  /// Prior-mean templates (several load steps jointly, see load_steps.h): each a per-contact force
+  /// vector (N, on grain a, size = contacts; zero where the template has no value). The prior becomes
+  /// f ~ N(Σ_k κ_k m_k, τ² I) on the balanced subspace; the coefficients κ_k are fitted by generalised
+  /// least squares inside the marginal likelihood (profiled out), and with empiricalBayesPrior τ too
+  /// (type-II maximum likelihood over (κ, τ), dense path). Sparse path: κ by the whitened data misfit
+  /// min ‖b − D Σ κ_k m_k‖, τ = priorRelativeSigma·F0. Empty: the zero-mean prior.
+  std::vector<std::vector<Vec3>> priorTemplates;
+  /// Per template: the prior σ (N) its own solve used (ForceSolution::priorRelativeSigma × forceScale);
+  /// > 0 models the template as an estimate with error covariance ≈ κ²(DᵀD + I/σ²)⁻¹ (same instrument,
+  /// nearly the same geometry), 0 or missing: an exact template (dense path).
+  std::vector<double> priorTemplateSigma;
 };
 
 struct ForceSolution {
@@ -127,6 +138,7 @@ struct ForceSolution {
   double priorRelativeSigma = 0;           ///< prior σ / F0 used (0: none)
   double forceScale = 0;                   ///< F0 (N)
   bool sparse = false;                     ///< the sparse path was used
+  std::vector<double> templateCoefficients;  ///< κ_k of ForceOptions::priorTemplates (empty without)
 };
 
 /// Solves for the contact forces (dense: Resource error above 5000 contacts). Value error for bad indices, non-unit-able normals, non-positive
