@@ -9,6 +9,7 @@
 // Usage: break_components MODEL.toml N RMIN SEED [BETA=1] [LAW=0] ; LAW 1: the scalar copy of the parallel bond
 // below, 2: with PFC3D's rotation of Fs, Ms about n by the mean spin, 3/4: without the twisting term in tau.
 // Env MINR=1: sphere count from Rmin^3 (as grainlab weibull), else from the mean sphere volume.
+// Model key specimen.close_bond_gaps (default 1 since session 5): packing::closeBondGaps before the overlap removal.
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -16,6 +17,7 @@
 #include <cmath>
 #include "grainlab/packing/random_packing.h"
 #include "grainlab/packing/overlap_removal.h"
+#include "grainlab/packing/bond_closure.h"
 #include "grainlab/packing/shape.h"
 #include "grainlab/dem/model.h"
 #include "grainlab/dem/scenario.h"
@@ -87,6 +89,7 @@ int main(int argc, char** argv) {
     packing::RandomPackingOptions ro; ro.rmin = rmin; ro.rmax = 1.2 * rmin; ro.seed = seed * 7919ULL + k + 1;
     if (getenv("MINR")) ro.countRule = packing::RandomCountRule::MinRadius;
     auto a = packing::packRandom(packing::sphereShape(0.5 * d), ro);
+    if (m.get("specimen.close_bond_gaps") > 0) packing::closeBondGaps(a);  // session 5: bonds at contacts (default)
     packing::removeSubSphereOverlaps(a, packing::OverlapRemoval::PerSphere);
     Scene scene;
     Vec3 c = Vec3::Zero(); for (auto& p : a.centers) c += p; c /= a.size();

@@ -57,6 +57,7 @@ const std::vector<ModelKeySpec>& modelKeySpecs() {
       {"specimen.seed", "", 1.0, 0.0, 4.0e9, "random seed of the specimen builder"},
       {"specimen.rmax_over_rmin", "", 1.2, 1.0, 10.0, "random template: Rmax / Rmin (sub_radius = Rmin)"},
       {"specimen.random_count", "", 1.0, 0.0, 1.0, "random BPM crushing study (grainlab weibull --packing random): sphere count 1 = from Rmin^3 (default: the seed's ch. 7 SSP counts; radii shrink below Rmin), 0 = from the porosity and the mean sphere volume (Potyondy & Cundall; radii stay near [Rmin, Rmax]); applied when given (a file or set), else CrushStudyOptions::countRule"},
+      {"specimen.close_bond_gaps", "", 1.0, 0.0, 1.0, "random BPM crushing study: 1 (default) = move the sub-sphere centres until every bonded pair touches before crushing (packing::closeBondGaps; PFC BPM genesis: bonds at contacts, seed ch. 6), 0 = radii shrunk by the overlap removal only (gaps at ~85 % of the bonds; sessions 2-4); applied when given, else CrushStudyOptions::closeBondGaps (on)"},
       // [membrane]: flexible membrane of a triaxial test with lateral_boundary = flexible_membrane (seed ch. 9)
       {"membrane.sphere_radius", "m", 0.0, 0.0, kBig, "membrane sphere radius r_m (0: a quarter of the mean grain radius)"},
       {"membrane.sphere_density", "kg/m^3", 800.0, 1e-9, kBig, "membrane sphere density (seed Table 9.2: 800)"},
@@ -71,6 +72,9 @@ const std::vector<ModelKeySpec>& modelKeySpecs() {
       {"membrane.grain_friction", "", 0.0, 0.0, 100.0, "membrane-grain Coulomb friction"},
       {"membrane.direction", "", 0.0, 0.0, 1.0, "pressure direction: 0 horizontal radial (seed), 1 quadrilateral normal"},
       {"membrane.inner_surface", "", 1.0, 0.0, 1.0, "1: pressure area on the grain-contact surface; 0: at the sphere centres (seed)"},
+      {"membrane.install_after_consolidation", "", 1.0, 0.0, 1.0, "1 (seed ch. 9, default): consolidate in rigid servo walls, then install the membrane on the consolidated specimen and take the walls out; 0: membrane built before consolidation (session 3)"},
+      {"membrane.in_plane_shear", "", 1.0, 0.0, 1.0, "1 (default): membrane bonds' shear forces act in the membrane's tangent plane only (no out-of-plane shear stiffness); 0: full 3D shear springs (seed's PFC contact bonds)"},
+      {"membrane.settle_ratio", "", 0.02, 1e-6, 1.0, "membrane installation: settle on the held grains until sigma_lat is within this fraction of sigma3 (or stops changing)"},
       {"membrane.diagonal_tension_only", "", 0.0, 0.0, 1.0, "1 (experimental): row-to-row membrane bonds carry tension only (no compression, no shear); 0: full contact bonds (seed)"},
   };
   return specs;

@@ -29,11 +29,11 @@ void correlateShearStrengths(Bonds& bonds, double tensileMean, double tensileSd,
 CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, const CrushOptions& o) {
   packing::Agglomerate scaled;
   double radiusScale = 1.0;
-  if (o.removeOverlaps) {
-    scaled = a0;
-    radiusScale = 1.0 - packing::removeSubSphereOverlaps(scaled, o.overlapPolicy);
-  }
-  const packing::Agglomerate& a = o.removeOverlaps ? scaled : a0;
+  packing::BondClosureReport closure;
+  if (o.removeOverlaps || o.closeBondGaps) scaled = a0;
+  if (o.closeBondGaps) closure = packing::closeBondGaps(scaled);
+  if (o.removeOverlaps) radiusScale = 1.0 - packing::removeSubSphereOverlaps(scaled, o.overlapPolicy);
+  const packing::Agglomerate& a = (o.removeOverlaps || o.closeBondGaps) ? scaled : a0;
   if (a.size() == 0) throwValue({}, "agglomerate", "0 spheres", "empty agglomerate", "at least one sphere");
   if (!(o.platenVelocity > 0)) throwValue({}, "platen_velocity", fmt::format("{}", o.platenVelocity), "must be positive", "> 0 m/s");
   CrushResult r;
@@ -147,6 +147,15 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, con
   std::vector<int> lab;
   r.fragments = bondComponents(sim.scene().bonds, all, lab);
   r.radiusScale = radiusScale;
+  r.closure = closure;
+  if (!a.bonds.empty()) {
+    std::vector<double> gaps;
+    gaps.reserve(a.bonds.size());
+    for (const auto& b : a.bonds)
+      gaps.push_back(((a.centers[b.i] - a.centers[b.j]).norm() - a.radii[b.i] - a.radii[b.j]) / std::min(a.radii[b.i], a.radii[b.j]));
+    std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
+    r.medianBondGap = gaps[gaps.size() / 2];
+  }
   r.meanCoordination = a.size() > 0 ? 2.0 * static_cast<double>(a.bonds.size()) / static_cast<double>(a.size()) : 0.0;
   r.pattern = classifyFragments(a.centers, a.radii, lab, Vec3::UnitZ());
   return r;
@@ -218,6 +227,7 @@ std::vector<CrushResult> crushStudy(const Model& m, const CrushStudyOptions& o) 
       CrushOptions co;
       co.removeOverlaps = true;
       co.overlapPolicy = o.overlapPolicy;
+      co.closeBondGaps = m.given("specimen.close_bond_gaps") ? m.get("specimen.close_bond_gaps") > 0 : o.closeBondGaps;
       co.platenVelocity = o.platenVelocity;
       co.threads = o.threads;
       co.diameter = d;

@@ -18,6 +18,7 @@
 #include "grainlab/dem/bonds.h"
 #include "grainlab/dem/model.h"
 #include "grainlab/packing/agglomerate.h"
+#include "grainlab/packing/bond_closure.h"
 #include "grainlab/packing/overlap_removal.h"
 #include "grainlab/packing/random_packing.h"
 
@@ -47,6 +48,12 @@ struct CrushOptions {
                                  ///< (up to 5 % of Rmin) would otherwise break bonds at the first step.
   packing::OverlapRemoval overlapPolicy = packing::OverlapRemoval::PerSphere;  ///< PerSphere (grainlab's
                                  ///< one policy, also used for specimens) or Uniform (comparison only)
+  bool closeBondGaps = false;    ///< before removeOverlaps: move the sphere centres until every bonded pair
+                                 ///< touches (packing::closeBondGaps), so each bond sits at a contact whose
+                                 ///< linear spring shares the compression from the first step, as after PFC's
+                                 ///< BPM genesis (seed ch. 6: "parallel bonds were assigned to all contact
+                                 ///< points"); CrushResult::closure reports it. Model key
+                                 ///< specimen.close_bond_gaps (when given) overrides this in crushStudy.
 };
 
 /// Fragment pattern of a crushed agglomerate (seed ch. 8: hcp splits axially, cubic sheds boundary
@@ -80,6 +87,8 @@ struct CrushResult {
   int fragments = 0;             ///< bond-graph components at the end
   double meanCoordination = 0;   ///< 2 bonds / spheres of the initial agglomerate
   double radiusScale = 1;        ///< 1 − the largest relative radius reduction of removeOverlaps (1 = none)
+  packing::BondClosureReport closure;  ///< closeBondGaps (sweeps = 0 when not applied)
+  double medianBondGap = 0;      ///< median gap / min(r_i, r_j) of the bonded pairs as crushed (> 0: no contact)
   FragmentPattern pattern;       ///< fragment classification at the end of the run
   double timestep = 0;
   std::int64_t steps = 0;
@@ -115,6 +124,10 @@ struct CrushStudyOptions {
                                  ///< rule (MinRadius reproduces the seed's Table 7.2 counts, docs/packing.md)
   double density = 2650.0;       ///< kg/m^3 sub-sphere density
   packing::OverlapRemoval overlapPolicy = packing::OverlapRemoval::PerSphere;  ///< Random: overlap removal
+  bool closeBondGaps = true;     ///< Random: CrushOptions::closeBondGaps (model key specimen.close_bond_gaps
+                                 ///< overrides it when given). Default on since session 5: the seed's PFC
+                                 ///< genesis bonds touching pairs (seed ch. 6); off = sessions 2-4 (gaps at
+                                 ///< ~85 % of the bonds after the overlap removal)
 };
 
 /// `count` agglomerates of random diameter (seeded), each with its own strength draw, crushed one

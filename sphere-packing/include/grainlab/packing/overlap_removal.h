@@ -10,8 +10,10 @@
 /// Policies:
 ///  - PerSphere (the one used by grainlab): r_i' = min(r_i, min_j r_i d_ij / (r_i + r_j)) over the
 ///    spheres j that i overlaps. Every overlapping pair ends at or beyond touching, each sphere's own
-///    worst pair exactly touching; spheres without overlaps keep their radius, so bonded pairs stay
-///    (nearly) in contact and their linear contacts engage at once under load, as in PFC.
+///    worst pair exactly touching; spheres without overlaps keep their radius. Measured on random BPM
+///    agglomerates (session 5, bench/dem-seed/bond_gaps.cpp): ~85 % of the bonded pairs then have a gap
+///    > 1e-3 r (median 0.4-1.3 % of r), so their linear contacts do not engage under load; run
+///    closeBondGaps (bond_closure.h) first to put every bond at a contact as in PFC.
 ///  - Uniform: all radii scaled by 1 − max_ij δ_ij/(r_i + r_j) (the largest relative overlap). Kept
 ///    for comparison only: it opens gaps of up to ~2 × 2.5 % of r at every other bonded pair, so
 ///    under compression the bonds carry the load alone until the gaps close (bench/dem-seed/README:
