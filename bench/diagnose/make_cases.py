@@ -64,6 +64,38 @@ AGGLOMERATE_SECTIONS = (
     "shear_strength_mean = 1.6e7\nshear_strength_sd = 3.0e6\n"
     "[time]\ndensity_scaling = 100.0\n")
 
+# hertz_contact on an unload–reload path (session 5): the monotonic cases above cannot separate the laws
+# (fabric stiffening of the loose packing hides the ε^{3/2} shape, docs/diagnose.md "Known limits"); with
+# the fabric nearly frozen on unloading the unloading modulus scales as σ_rev^{1/3} (Hertz) vs σ_rev^0
+# (linear). Path (`loop_path`): 0.1 % rows to 3 %, unload 0.15 % and reload in 0.025 % rows, on to 7.5 %,
+# the same loop again, on to 8 % (stress ratio of the two reversals ≈ 10; a first trial with 0.5 %-deep
+# loops at 2 % and 5 % unloaded the specimen completely within 0.1–0.3 %). Scans at their first crossing.
+# The linear control has the same path. `--select loop`.
+LOOP_CASES = ["ctrl_g_loop", "hz_g_loop"]
+CASES += [
+    ("ctrl_g_loop", "grainlab", "oedometer", None, {}, None),
+    ("hz_g_loop", "grainlab", "oedometer", "hertz_contact", {"shear_modulus": 3.0e8}, None),
+]
+
+
+def loop_path(final, step=1e-3, loop_step=2.5e-4, reversals=((0.03, 0.0015), (0.075, 0.0015))):
+    """Axial strains in row order: monotonic to each reversal strain, back by its depth and up again in
+    loop_step rows, on to the next."""
+    out, e = [], 0.0
+    for top, depth in list(reversals) + [(final, 0.0)]:
+        while e + step <= top + 1e-12:
+            e = round(e + step, 9)
+            out.append(e)
+        if depth > 0:
+            while e - loop_step >= top - depth - 1e-12:
+                e = round(e - loop_step, 9)
+                out.append(e)
+            while e + loop_step <= top + 1e-12:
+                e = round(e + loop_step, 9)
+                out.append(e)
+    return out
+
+
 # the bench of 2026-12-12 07:40 (8 cases); `--select legacy`
 LEGACY = ["ctrl_g1", "ctrl_g2", "wf_g_lo", "wf_g_hi", "rr_g_lo", "hz_g_lo", "ctrl_y", "wf_y_lo"]
 
@@ -130,9 +162,11 @@ def main():
     os.makedirs(work, exist_ok=True)
     sel = None
     if a.select:
-        sel = set(LEGACY) if a.select == "legacy" else set(AGGLOMERATE_CASES) if a.select == "agg" else set(a.select.split(","))
+        sel = (set(LEGACY) if a.select == "legacy" else set(AGGLOMERATE_CASES) if a.select == "agg"
+               else set(LOOP_CASES) if a.select == "loop" else set(a.select.split(",")))
     skip = set(a.skip.split(",")) if a.skip else set()
-    base = len(CASES) - len(AGGLOMERATE_CASES)  # the agglomerate cases come after, so that the 19 older ids stay the same
+    # the agglomerate and loop cases come after, so that the 19 older ids (and the agglomerate ones) stay the same
+    base = len(CASES) - len(AGGLOMERATE_CASES) - len(LOOP_CASES)
     order = list(range(base))
     rng.shuffle(order)
     order += list(range(base, len(CASES)))
@@ -146,8 +180,9 @@ def main():
         young = round(10 ** rng.uniform(7.8, 8.5), -5)
         if (a.only and engine[0] != a.only) or (sel is not None and tag not in sel) or tag in skip:
             continue
-        if sel is None and tag in AGGLOMERATE_CASES:  # expensive: only when selected
+        if sel is None and (tag in AGGLOMERATE_CASES or tag in LOOP_CASES):  # expensive / new: only when selected
             continue
+        path = loop_path(a.final_strain) if tag in LOOP_CASES else strains
         agg = tag in AGGLOMERATE_CASES
         bdir = a.out + "/bundles/" + cid
         shutil.rmtree(bdir, ignore_errors=True)
@@ -158,9 +193,9 @@ def main():
             tdir = work + "/" + cid + "_template"
             shutil.rmtree(tdir, ignore_errors=True)
             os.makedirs(tdir)
-            m = manifest(H, R, rate, strains, scan_strains, "template", test, conf)
+            m = manifest(H, R, rate, path, scan_strains, "template", test, conf)
             json.dump(m, open(tdir + "/experiment.json", "w"), indent=1)
-            open(tdir + "/load.csv", "w").write("axial_strain\n" + "".join("%.9e\n" % e for e in strains))
+            open(tdir + "/load.csv", "w").write("axial_strain\n" + "".join("%.9e\n" % e for e in path))
             for k in range(len(scan_strains) + 1):
                 shutil.copy(a.scan0, tdir + "/scan_%03d.csv" % k)
             open(work + "/" + cid + ".toml", "w").write(model_toml(effect, params, kn, mu, agg))

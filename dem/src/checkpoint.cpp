@@ -273,6 +273,9 @@ struct CheckpointAccess {
       d[3] = f.normalForce; d[4] = static_cast<double>(f.contacts); d[5] = f.stiffnessSum;
     }
     doubles(sink, "engine/wall_forces", wf, {nw, 6});
+    // Simulation::setWallActive: 1 = active, 0 = out of the force loop (one value per wall)
+    convert(sink, tmp, "engine/wall_active", sim.mScene.walls.size(),
+            [&](std::size_t w) { return sim.wallActive(static_cast<Index>(w)) ? 1.0 : 0.0; });
     const std::size_t ne = sim.mBreaks.size();
     std::vector<double> br(12 * ne);
     for (std::size_t k = 0; k < ne; ++k) {
@@ -449,6 +452,16 @@ struct CheckpointAccess {
       }
     }
     {
+      // checkpoints written before setWallActive existed have no such dataset: all walls active
+      const std::vector<double> act = read("engine/wall_active");
+      if (!act.empty() && act.size() != nw)
+        throwFormat(file, "/engine/wall_active", fmt::format("{} values", act.size()), "dataset has the wrong size",
+                    fmt::format("{} values", nw));
+      sim.mWallOff.assign(nw, 0);
+      for (std::size_t w = 0; w < act.size(); ++w)
+        sim.mWallOff[w] = asInt("engine/wall_active", act[w], 0, 1) == 0 ? 1 : 0;
+    }
+    {
       const std::vector<double> br = read("engine/bond_breaks");
       if (br.size() % 12) throwFormat(file, "/engine/bond_breaks", fmt::format("{} values", br.size()), "not a multiple of 12");
       const std::size_t ne = br.size() / 12;
@@ -530,6 +543,9 @@ void syncPath(const std::string& p, bool directory) {
 }
 
 std::string blockGroup(const std::string& name) { return "/blocks/" + name; }
+
+/// Added in session 5 (Simulation::setWallActive); older checkpoints lack it (all walls active).
+constexpr const char* kOptionalWallActive = "engine/wall_active";
 
 }  // namespace
 
@@ -623,6 +639,10 @@ void requireMatchingInputs(const CheckpointInfo& info, const std::map<std::strin
   }
 }
 
+namespace {
+std::map<std::string, StateBlock> readBlocks(io::H5File& f, const std::string& path);
+}  // namespace
+
 std::map<std::string, StateBlock> restoreCheckpoint(const std::string& path, Simulation& sim) {
   const CheckpointInfo info = readCheckpointInfo(path);
   const Scene& sc = sim.scene();
@@ -655,11 +675,25 @@ std::map<std::string, StateBlock> restoreCheckpoint(const std::string& path, Sim
   // every dataset the writer produces must be there (names from this simulation); then they are read and
   // applied one at a time
   for (const auto& name : CheckpointAccess::names(sim))
-    if (!f.exists("/" + name)) throwFormat(path, "/" + name, {}, "missing dataset in checkpoint");
-  CheckpointAccess::apply([&f](const std::string& name) { return f.readArray("/" + name); },
+    if (!f.exists("/" + name) && name != kOptionalWallActive) throwFormat(path, "/" + name, {}, "missing dataset in checkpoint");
+  CheckpointAccess::apply([&f](const std::string& name) {
+                            if (name == kOptionalWallActive && !f.exists("/" + name)) return std::vector<double>{};
+                            return f.readArray("/" + name);
+                          },
                           ArrayDirect{[&f](const std::string& name) { return f.arraySize("/" + name); },
                                       [&f](const std::string& name, double* v, std::size_t n) { f.readArrayInto("/" + name, v, n); }},
                           sim, path);
+  return readBlocks(f, path);
+}
+
+std::map<std::string, StateBlock> readCheckpointBlocks(const std::string& path) {
+  readCheckpointInfo(path);  // Io / Format errors for a missing or foreign file
+  io::H5File f(path, io::H5File::Mode::Read);
+  return readBlocks(f, path);
+}
+
+namespace {
+std::map<std::string, StateBlock> readBlocks(io::H5File& f, const std::string& path) {
   std::map<std::string, StateBlock> blocks;
   if (f.exists("/blocks"))
     for (const auto& name : f.list("/blocks")) {
@@ -677,5 +711,6 @@ std::map<std::string, StateBlock> restoreCheckpoint(const std::string& path, Sim
     }
   return blocks;
 }
+}  // namespace
 
 }  // namespace grainlab::dem

@@ -35,7 +35,10 @@ std::vector<std::array<int, 3>> MembraneMesh::triangles() const {
   return t;
 }
 
-MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
+MembraneMesh membraneSpecs(const MembraneOptions& o, Index firstIndex, std::vector<SphereSpec>& spheres,
+                           std::vector<BondSpec>& bonds) {
+  spheres.clear();
+  bonds.clear();
   const std::string src = "membrane";
   auto positive = [&](double v, const char* field) {
     if (!(v > 0) || !std::isfinite(v)) throwValue(src, field, num(v), "must be positive and finite", "> 0");
@@ -70,7 +73,7 @@ MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
   m.platenGap = gap;
   m.axisPoint = Vec3(o.axisPoint.x(), o.axisPoint.y(), 0);
   m.ids.resize(static_cast<std::size_t>(rows) * N);
-  std::vector<Index> idx(m.ids.size());
+  spheres.resize(m.ids.size());
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < N; ++c) {
       const double th = 2 * kPi * (c + 0.5 * (r & 1)) / N;
@@ -80,9 +83,10 @@ MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
       s.density = o.density;
       s.fixed = (r == 0 || r == rows - 1) ? FixAll : FixRotation;
       const std::size_t n = m.node(r, c);
-      if (o.firstId >= 0) s.id = o.firstId + static_cast<std::int64_t>(n);
-      idx[n] = scene.addSphere(s);
-      m.ids[n] = scene.particles.id[idx[n]];
+      // user id: firstId + node, else the engine index it will get (as Scene::addSphere / addParticles)
+      s.id = o.firstId >= 0 ? o.firstId + static_cast<std::int64_t>(n) : firstIndex + static_cast<std::int64_t>(n);
+      spheres[n] = s;
+      m.ids[n] = s.id;
     }
   BondSpec b;
   b.kind = BondKind::Contact;
@@ -92,9 +96,9 @@ MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
   b.shearStrength = o.bondStrength;
   b.agglomerate = -1;
   auto link = [&](std::size_t p, std::size_t q) {
-    b.i = idx[p];
-    b.j = idx[q];
-    m.bonds.push_back(scene.addBond(b));
+    b.i = firstIndex + static_cast<Index>(p);
+    b.j = firstIndex + static_cast<Index>(q);
+    bonds.push_back(b);
   };
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < N; ++c) {
@@ -104,6 +108,28 @@ MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
         link(m.node(r, c), m.node(r + 1, m.diagRight(r, c)));
       }
     }
+  return m;
+}
+
+MembraneMesh addMembrane(Scene& scene, const MembraneOptions& o) {
+  std::vector<SphereSpec> spheres;
+  std::vector<BondSpec> bonds;
+  MembraneMesh m = membraneSpecs(o, static_cast<Index>(scene.particles.size()), spheres, bonds);
+  for (const SphereSpec& s : spheres) scene.addSphere(s);
+  m.bonds.reserve(bonds.size());
+  for (const BondSpec& b : bonds) m.bonds.push_back(scene.addBond(b));
+  return m;
+}
+
+MembraneMesh installMembrane(Simulation& sim, const MembraneOptions& o) {
+  std::vector<SphereSpec> spheres;
+  std::vector<BondSpec> bonds;
+  const Index n0 = static_cast<Index>(sim.scene().particles.size());
+  const Index b0 = static_cast<Index>(sim.scene().bonds.size());
+  MembraneMesh m = membraneSpecs(o, n0, spheres, bonds);
+  sim.addParticles(spheres, bonds);  // bonds incremental from zero: stress-free in the installed shape
+  m.bonds.resize(bonds.size());
+  for (std::size_t k = 0; k < bonds.size(); ++k) m.bonds[k] = b0 + static_cast<Index>(k);
   return m;
 }
 
@@ -192,6 +218,10 @@ ParamSet MembranePressureEffect::declare() {
                    {"inner_surface", "", 1.0, 0, 1, "1: area on the grain-contact surface (rho - r_m)/rho; 0: at the sphere centres", false},
                    {"diagonal_tension_only", "", 0.0, 0, 1,
                     "1: the row-to-row membrane bonds carry tension only (no compression, no shear); 0: full contact bonds (seed)",
+                    false},
+                   {"in_plane_shear", "", 0.0, 0, 1,
+                    "1: the membrane bonds' shear forces act in the membrane's tangent plane only (no out-of-plane shear "
+                    "stiffness, as a membrane); 0: full 3D shear springs (seed's PFC contact bonds)",
                     false}},
                   "membrane_pressure");
 }
@@ -201,7 +231,8 @@ MembranePressureEffect::MembranePressureEffect(const ParamSet& p)
       mPressure(p["pressure"]),
       mDirection(static_cast<int>(std::lround(p["direction"]))),
       mInner(static_cast<int>(std::lround(p["inner_surface"]))),
-      mDiagonalTensionOnly(static_cast<int>(std::lround(p["diagonal_tension_only"]))) {}
+      mDiagonalTensionOnly(static_cast<int>(std::lround(p["diagonal_tension_only"]))),
+      mInPlaneShear(static_cast<int>(std::lround(p["in_plane_shear"]))) {}
 
 void MembranePressureEffect::attach(MembraneMesh mesh, Index bottomPlaten, Index topPlaten) {
   mMesh = std::move(mesh);
@@ -273,6 +304,26 @@ void MembranePressureEffect::applyForces(Simulation& sim) {
       }
       P.fx[j] -= F.x(); P.fy[j] -= F.y(); P.fz[j] -= F.z();
       P.fx[i] += F.x(); P.fy[i] += F.y(); P.fz[i] += F.z();
+    }
+  // in_plane_shear: the radial (out-of-plane) part of each membrane bond's shear force is taken back, in
+  // the force and in the bond's carried state. A bonded-sphere sheet otherwise resists any radial offset of
+  // two neighbours with ks (a transverse "shear-beam" stiffness a membrane does not have): the sheet is
+  // then held off the grains by the laterally fixed edge rows while it sags in under the pressure, and
+  // squeezes the specimen once it bulges (docs/dem-scenarios.md). The bonds' normal forces keep their
+  // radial components (tension x slope: the membrane's own out-of-plane response).
+  if (mInPlaneShear)
+    for (Index b : mMesh.bonds) {
+      if (B.broken[b]) continue;
+      const Index i = B.i[b], j = B.j[b];
+      Vec3 er(0.5 * (P.x[i] + P.x[j]) - mMesh.axisPoint.x(), 0.5 * (P.y[i] + P.y[j]) - mMesh.axisPoint.y(), 0);
+      const double rn = er.norm();
+      if (!(rn > 0)) continue;
+      er /= rn;
+      const double fr = B.fsx[b] * er.x() + B.fsy[b] * er.y();
+      const Vec3 F = fr * er;  // radial part of the shear force on j (−F on i)
+      B.fsx[b] -= F.x(); B.fsy[b] -= F.y();
+      P.fx[j] -= F.x(); P.fy[j] -= F.y();
+      P.fx[i] += F.x(); P.fy[i] += F.y();
     }
   // edge rows: laterally fixed, moving with their platens in z (velocity applied in the next predict)
   // (while edge-radial following is on, e.g. during consolidation, each edge ring is also moved

@@ -183,23 +183,28 @@ Rig buildRig(Scene& scene, const Experiment& e, const Model& m, bool lateral) {
   return r;
 }
 
-/// The flexible membrane of a triaxial test (model [membrane] keys; membrane.h): spheres of radius r_m
-/// around the specimen's cylinder between its platens, ids after the specimen's particles.
-MembraneMesh addFlexibleMembrane(Scene& scene, const Experiment& e, const Model& m, const Specimen& spec) {
+/// Membrane sphere radius r_m (model membrane.sphere_radius; 0: a quarter of the mean grain radius). Membrane
+/// spheres are recognised by it: a grain sphere of exactly that radius is a Value error.
+double membraneSphereRadius(const Model& m, const Specimen& spec, const Particles& P) {
   double rmean = 0;
   for (double r : spec.grainRadius) rmean += r;
   rmean /= static_cast<double>(std::max<std::size_t>(1, spec.grainCount()));
   const double rm = m.get("membrane.sphere_radius") > 0 ? m.get("membrane.sphere_radius") : 0.25 * rmean;
-  for (std::size_t k = 0; k < scene.particles.size(); ++k)
-    if (scene.particles.radius[k] == rm)
+  for (std::size_t k = 0; k < P.size(); ++k)
+    if (P.radius[k] == rm)
       throwValue("model", "membrane.sphere_radius", fmt::format("{:.9g}", rm),
                  "a grain sphere has exactly the membrane sphere radius (membrane spheres are recognised by it)",
                  "a slightly different radius");
+  return rm;
+}
+
+/// Membrane options from the model's [membrane] keys around a specimen of radius R between zBottom and zTop.
+MembraneOptions flexibleMembraneOptions(const Model& m, double rm, double R, double zBottom, double zTop, std::int64_t firstId) {
   MembraneOptions mo;
   mo.axisPoint = Vec3::Zero();
-  mo.specimenRadius = e.specimen.radius;
-  mo.zBottom = e.specimen.bottomZ;
-  mo.zTop = e.specimen.bottomZ + e.specimen.initialHeight();
+  mo.specimenRadius = R;
+  mo.zBottom = zBottom;
+  mo.zTop = zTop;
   mo.sphereRadius = rm;
   mo.density = m.get("membrane.sphere_density");
   mo.perRow = static_cast<int>(std::lround(m.get("membrane.spheres_per_row")));
@@ -208,8 +213,18 @@ MembraneMesh addFlexibleMembrane(Scene& scene, const Experiment& e, const Model&
   mo.bondKn = m.get("membrane.bond_kn");
   mo.bondKs = m.get("membrane.bond_ks");
   mo.bondStrength = m.get("membrane.bond_strength");
-  mo.firstId = static_cast<std::int64_t>(scene.particles.size());
-  return addMembrane(scene, mo);
+  mo.firstId = firstId;
+  return mo;
+}
+
+/// The flexible membrane of a triaxial test built before consolidation (membrane.install_after_consolidation
+/// = 0, session 3): spheres of radius r_m around the specimen's initial cylinder between its platens, ids
+/// after the specimen's particles.
+MembraneMesh addFlexibleMembrane(Scene& scene, const Experiment& e, const Model& m, const Specimen& spec) {
+  const double rm = membraneSphereRadius(m, spec, scene.particles);
+  return addMembrane(scene, flexibleMembraneOptions(m, rm, e.specimen.radius, e.specimen.bottomZ,
+                                                    e.specimen.bottomZ + e.specimen.initialHeight(),
+                                                    static_cast<std::int64_t>(scene.particles.size())));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -335,6 +350,7 @@ class FrameWriter {
     const double zlo = sc.walls[rig.bottom].point.z(), zhi = sc.walls[rig.top].point.z();
     for (std::size_t w = 0; w < sc.walls.size(); ++w) {
       const Wall& W = sc.walls[w];
+      if (!sim.wallActive(static_cast<Index>(w))) continue;  // e.g. the mold after the membrane installation
       auto quad = [&](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
         int o = static_cast<int>(wp.size());
         wp.insert(wp.end(), {a, b, c, d});
@@ -496,7 +512,42 @@ struct Sampler {
   double halfWidth = 0;  // strain
   double sum[6] = {0, 0, 0, 0, 0, 0};
   int count = 0;
+  // Non-monotonic loading path (load.csv's axial_strain not sorted): targets in row order, dir[k] = +1
+  // (loading) / -1 (unloading) towards target k, turn[k]: the platen reverses on reaching target k.
+  // A monotonic column keeps the sorted, de-duplicated targets (path = false, dir/turn empty).
+  bool path = false;
+  std::vector<int> dir;
+  std::vector<char> turn;
 };
+
+/// Builds the sampling targets from load.csv's axial_strain column (docs/dem-scenarios.md,
+/// "Loading path"). Throws a Value error naming the row for a path the platen cannot follow.
+Sampler makeSampler(const std::vector<double>& col, const std::string& src) {
+  Sampler smp;
+  smp.path = !std::is_sorted(col.begin(), col.end());
+  if (!smp.path) {
+    std::set<double> t(col.begin(), col.end());
+    smp.targets.assign(t.begin(), t.end());
+    return smp;
+  }
+  smp.targets = col;
+  const std::size_t n = col.size();
+  smp.dir.assign(n, 1);
+  smp.turn.assign(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (col[k] < 0)
+      throwValue(src, fmt::format("axial_strain (row {})", k + 2), fmt::format("{}", col[k]),
+                 "a non-monotonic loading path must not extend the specimen beyond its initial height", ">= 0");
+    if (k > 0 && col[k] == col[k - 1])
+      throwValue(src, fmt::format("axial_strain (row {})", k + 2), fmt::format("{}", col[k]),
+                 "a non-monotonic loading path cannot repeat a strain in consecutive rows",
+                 fmt::format("!= {} (row {})", col[k - 1], k + 1));
+    const double prev = k > 0 ? col[k - 1] : 0.0;
+    smp.dir[k] = col[k] >= prev ? 1 : -1;
+  }
+  for (std::size_t k = 0; k + 1 < n; ++k) smp.turn[k] = smp.dir[k + 1] != smp.dir[k];
+  return smp;
+}
 
 // ---------------------------------------------------------------------------------------------
 // checkpoint / restart (docs/checkpoint.md)
@@ -710,7 +761,11 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, const RunOpt
 SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spec, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   validateExperiment(e, e.folder.empty() ? "experiment" : e.folder);
+  (void)makeSampler(e.curves.col("axial_strain"), e.folder + ":" + e.curvesFile);  // a path the platen cannot follow: before any work
   const bool membrane = e.test == TestKind::Triaxial && e.specimen.lateralBoundary == LateralBoundary::FlexibleMembrane;
+  // seed ch. 9 (default): consolidate inside rigid servo walls, then install the membrane on the consolidated
+  // specimen and take the walls out of the force loop; 0: membrane built before consolidation (session 3)
+  const bool lateMembrane = membrane && m.get("membrane.install_after_consolidation") != 0;
   if (membrane && e.specimen.shape != SpecimenShape::Cylinder)
     throwValue(e.folder, "specimen.lateral_boundary", "flexible_membrane",
                "the flexible membrane needs a cylindrical specimen (specimen.shape = cylinder)", "rigid_servo for a box");
@@ -732,9 +787,15 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   Scene scene = std::move(spec.scene);
   spec.scene = Scene{};
   const bool lateral = e.test != TestKind::SingleParticle;
-  Rig rig = buildRig(scene, e, m, lateral && !membrane);
+  Rig rig = buildRig(scene, e, m, lateral && (!membrane || lateMembrane));
   MembraneMesh membraneMesh;
-  if (membrane) membraneMesh = addFlexibleMembrane(scene, e, m, spec);
+  double membraneRm = 0;
+  if (membrane && !lateMembrane) {
+    membraneMesh = addFlexibleMembrane(scene, e, m, spec);
+    membraneRm = membraneMesh.sphereRadius;
+  } else if (lateMembrane) {
+    membraneRm = membraneSphereRadius(m, spec, scene.particles);
+  }
   if (e.test == TestKind::SingleParticle) {
     // platens touch the lowest and highest sphere (an agglomerate's envelope lies inside its grain
     // sphere); strains are relative to that gap
@@ -760,21 +821,27 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
 
   std::unique_ptr<ContactLaw> law = makeContactLaw(m);
   if (membrane)
-    law = std::make_unique<MembraneContactLaw>(std::move(law), membraneMesh.sphereRadius, m.get("membrane.grain_kn"),
+    law = std::make_unique<MembraneContactLaw>(std::move(law), membraneRm, m.get("membrane.grain_kn"),
                                                m.get("membrane.grain_ks"), m.get("membrane.grain_friction"));
   Simulation sim(std::move(scene), std::move(law), makeSimulationOptions(m, o));
   addModelEffects(sim, m);
+  MembranePressureEffect* lateEffect = nullptr;  // lateMembrane: attached at the installation
   if (membrane) {
     ParamSet mp = Registry::instance().defaults(PluginKind::Effect, "membrane_pressure");
     mp.set("pressure", e.specimen.confiningStress, "experiment");
     mp.set("direction", m.get("membrane.direction"), "model");
     mp.set("inner_surface", m.get("membrane.inner_surface"), "model");
     mp.set("diagonal_tension_only", m.get("membrane.diagonal_tension_only"), "model");
+    mp.set("in_plane_shear", m.get("membrane.in_plane_shear"), "model");
     auto eff = Registry::instance().makeEffect("membrane_pressure", mp, true);
     auto* mpe = dynamic_cast<MembranePressureEffect*>(eff.get());
-    mpe->attach(std::move(membraneMesh), rig.bottom, rig.top);
-    mpe->setEdgeRowsFollowRadially(true);  // during consolidation; fixed laterally for the shear
-    rig.membrane = mpe;
+    if (lateMembrane) {
+      lateEffect = mpe;  // no mesh yet: the effect does nothing until installLateMembrane attaches one
+    } else {
+      mpe->attach(std::move(membraneMesh), rig.bottom, rig.top);
+      mpe->setEdgeRowsFollowRadially(true);  // during consolidation; fixed laterally for the shear
+      rig.membrane = mpe;
+    }
     sim.addEffect(std::move(eff));
   }
   // servo walls for the triaxial test
@@ -806,7 +873,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   // wall penetration, platens too fast for the time step, kinetic-energy blow-up (dem/stability.h)
   {
     StabilityLimits lim;
-    if (rig.membrane) lim.energyFactor = 0;  // the membrane's work is not in the energy book-keeping
+    if (membrane) lim.energyFactor = 0;  // the membrane's work is not in the energy book-keeping
     installStabilityMonitor(sim, lim);
   }
   {
@@ -818,6 +885,47 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   res.timestep = sim.timestep();
   res.criticalTimestep = sim.estimateTimestep().critical;
 
+  // --- flexible membrane installed after the rigid-wall consolidation (seed ch. 9, lateMembrane):
+  // stage 0 rigid servo walls; stage 1 the membrane settles under sigma3 on the held grains (seed: "the
+  // spheres that represent soil particles were fixed in their positions"), platens still; stage 2 grains
+  // free, platens servo-controlled, until the platen stresses and sigma_lat are at sigma3.
+  int membraneStage = 0;
+  double membraneLastLateral = -1e300;     // sigma_lat at the previous consolidation check (settling test)
+  std::vector<double> membraneInstall;     // R, zBottom, zTop of the installation (replayed on resume)
+  std::vector<std::int64_t> heldFlags;     // the grains' fixed flags before stage 1 holds them
+  const std::size_t grainParticles = sim.scene().particles.size();
+  auto installLateMembrane = [&](double R, double zb, double zt) {
+    const MembraneOptions mo =
+        flexibleMembraneOptions(m, membraneRm, R, zb, zt, static_cast<std::int64_t>(sim.scene().particles.size()));
+    const bool autoDt = !(sim.options().timestep > 0);
+    const double dt0 = sim.timestep();
+    MembraneMesh mesh;
+    for (int tries = 0;; ++tries) {
+      try {
+        mesh = installMembrane(sim, mo);  // contact bonds stress-free in the installed shape
+        break;
+      } catch (const Error& err) {
+        // the light membrane spheres may need a smaller automatic time step (nothing was added)
+        if (!autoDt || err.kind() != ErrorKind::Unstable || tries >= 30) throw;
+        sim.setTimestep(0.5 * sim.timestep());
+      }
+    }
+    if (autoDt) sim.setTimestep(std::min(dt0, sim.estimateTimestep().recommended));
+    for (Index w : rig.sides) {
+      Wall& W = sim.scene().walls[w];
+      W.servo.enabled = false;
+      W.radialVelocity = 0;
+      W.velocity = Vec3::Zero();
+      sim.setWallActive(w, false);
+    }
+    lateEffect->attach(std::move(mesh), rig.bottom, rig.top);
+    lateEffect->setup(sim);
+    rig.membrane = lateEffect;
+    membraneInstall = {R, zb, zt};
+    res.particles = sim.scene().particles.size();
+    res.bonds = sim.scene().bonds.size();
+  };
+
   // --- resume: engine state and the scenario's bookkeeping from the checkpoint (docs/checkpoint.md)
   int phase = 0;              // 0: before/while consolidating (triaxial), 1: axial loading
   Index consolidationStep = 0;
@@ -826,6 +934,17 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   if (o.resume) {
     const CheckpointInfo info = readCheckpointInfo(ckpt.path());
     requireMatchingInputs(info, ckpt.inputs());
+    if (lateMembrane) {
+      // a checkpoint written after the installation holds the membrane's spheres and bonds: replay the
+      // installation (same geometry) so the scene has their count, then restore overwrites the state
+      const auto pre = readCheckpointBlocks(ckpt.path());
+      const auto it = pre.find("scenario");
+      if (it != pre.end() && it->second.has("membrane_install")) {
+        const auto& g = it->second.reals("membrane_install");
+        if (g.size() != 3) throwFormat(it->second.source, "membrane_install", {}, "damaged checkpoint", "3 values");
+        installLateMembrane(g[0], g[1], g[2]);
+      }
+    }
     auto blocks = restoreCheckpoint(ckpt.path(), sim);
     if (!blocks.count("scenario"))
       throwFormat(ckpt.path(), "/blocks/scenario", {}, "the checkpoint has no scenario state (not written by simulate)");
@@ -834,6 +953,9 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     consolidationStep = resumed.integer("consolidation_step");
     priorWallSeconds = resumed.real("wall_seconds");
     getRig(resumed, rig);
+    if (resumed.has("membrane_last_lateral")) membraneLastLateral = resumed.real("membrane_last_lateral");
+    if (resumed.has("membrane_stage")) membraneStage = static_cast<int>(resumed.integer("membrane_stage"));
+    if (resumed.has("membrane_held_flags")) heldFlags = resumed.ints("membrane_held_flags");
     res.resumedFromStep = sim.stepCount();
   }
   ckpt.setLastStep(sim.stepCount());
@@ -843,6 +965,12 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     b.setInt("consolidation_step", nCons);
     b.set("wall_seconds", priorWallSeconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     putRig(b, rig);
+    if (membrane) b.set("membrane_last_lateral", membraneLastLateral);
+    if (lateMembrane) {
+      b.setInt("membrane_stage", membraneStage);
+      if (!membraneInstall.empty()) b.setReals("membrane_install", membraneInstall);
+      if (!heldFlags.empty()) b.setInts("membrane_held_flags", heldFlags);
+    }
     return b;
   };
 
@@ -862,7 +990,6 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   // --- triaxial: isotropic consolidation to the confining stress
   if (e.test == TestKind::Triaxial && phase == 0) {
     const Index maxConsolidation = 2'000'000;
-    double membraneLastLateral = -1e300;
     Index n = consolidationStep;
     for (; n < maxConsolidation; ++n) {
       ckpt.poll(sim, [&] { return baseBlock(0, n); });
@@ -875,9 +1002,47 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
         const auto& wf = sim.wallForces();
         bool ok = true;
         const double A = area(sim.scene(), rig);
+        if (lateMembrane && membraneStage == 1) {
+          // the membrane settles on the held grains: sigma_lat at sigma3 or no longer changing
+          const double lat = rig.membrane->lateralStress();
+          const bool settled = std::abs(lat - conf) < m.get("membrane.settle_ratio") * conf ||
+                               std::abs(lat - membraneLastLateral) < 0.002 * conf;
+          membraneLastLateral = lat;
+          if (settled) {  // stage 2: grains free again, platens servo-controlled with the membrane
+            Particles& P = sim.scene().particles;
+            for (std::size_t k = 0; k < heldFlags.size(); ++k) P.fixed[k] = static_cast<std::uint8_t>(heldFlags[k]);
+            heldFlags.clear();
+            for (Index w : {rig.top, rig.bottom}) sim.scene().walls[w].servo.enabled = true;
+            membraneStage = 2;
+            membraneLastLateral = -1e300;
+          }
+          continue;
+        }
         for (Index w : {rig.top, rig.bottom}) ok = ok && std::abs(wf[w].normalForce / A - conf) < 0.02 * conf;
-        for (std::size_t k = 0; k < rig.sides.size(); ++k)
-          ok = ok && std::abs(wf[rig.sides[k]].normalForce / sideArea(sim.scene(), rig, k) - conf) < 0.02 * conf;
+        if (!rig.membrane)
+          for (std::size_t k = 0; k < rig.sides.size(); ++k)
+            ok = ok && std::abs(wf[rig.sides[k]].normalForce / sideArea(sim.scene(), rig, k) - conf) < 0.02 * conf;
+        if (ok && lateMembrane && membraneStage == 0) {
+          // consolidated inside the rigid walls: install the membrane on the specimen's boundary (sphere
+          // centres at R + r_m around the wall radius, rows between the platens), walls out, grains held
+          const Scene& sc = sim.scene();
+          installLateMembrane(sc.walls[rig.sides[0]].radius, sc.walls[rig.bottom].point.z(), sc.walls[rig.top].point.z());
+          Particles& P = sim.scene().particles;
+          heldFlags.assign(grainParticles, 0);
+          for (std::size_t k = 0; k < grainParticles; ++k) {
+            heldFlags[k] = P.fixed[k];
+            P.fixed[k] = FixAll;
+            P.vx[k] = P.vy[k] = P.vz[k] = P.wx[k] = P.wy[k] = P.wz[k] = 0;
+          }
+          for (Index w : {rig.top, rig.bottom}) {
+            Wall& W = sim.scene().walls[w];
+            W.servo.enabled = false;
+            W.velocity = Vec3::Zero();
+          }
+          membraneStage = 1;
+          membraneLastLateral = -1e300;
+          continue;
+        }
         if (rig.membrane) {
           // the membrane's own bonds may carry part of the pressure (where it spans grooves of the
           // grain surface): accept a settled σ_lat (change < 0.2 % of σ3 over 200 steps) too
@@ -910,6 +1075,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   // --- axial loading
   const bool resumeLoading = o.resume && phase == 1;  // the platen velocities are in the checkpoint
   phase = 1;
+  res.timestep = sim.timestep();  // a membrane installed after consolidation may have lowered it
   const double rate = m.get("time.strain_rate") > 0 ? m.get("time.strain_rate") : e.axialStrainRate;
   res.appliedStrainRate = rate;
   const double vel = rate * rig.H0;
@@ -925,19 +1091,24 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   const double botZ0 = sim.scene().walls[rig.bottom].point.z();
 
   // sampling targets
-  Sampler smp;
-  {
-    std::set<double> t(e.curves.col("axial_strain").begin(), e.curves.col("axial_strain").end());
-    smp.targets.assign(t.begin(), t.end());
-  }
+  Sampler smp = makeSampler(e.curves.col("axial_strain"), e.folder + ":" + e.curvesFile);
   std::vector<std::pair<double, std::string>> scanTargets;
   for (const auto& s : e.scans) scanTargets.emplace_back(s.axialStrain, s.file);
-  double maxStrain = smp.targets.empty() ? 0 : smp.targets.back();
+  double maxStrain = smp.targets.empty() ? 0 : *std::max_element(smp.targets.begin(), smp.targets.end());
   for (const auto& s : scanTargets) maxStrain = std::max(maxStrain, s.first);
   const double dStrain = rate * sim.timestep();
   smp.halfWidth = 100 * dStrain;
   for (std::size_t k = 1; k < smp.targets.size(); ++k)
-    smp.halfWidth = std::min(smp.halfWidth, 0.5 * (smp.targets[k] - smp.targets[k - 1]));
+    smp.halfWidth = std::min(smp.halfWidth, 0.5 * std::abs(smp.targets[k] - smp.targets[k - 1]));
+  // platen direction on a non-monotonic path: +1 compresses at the loading rate, -1 lifts at the same speed
+  auto setPlatenDirection = [&](int d) {
+    if (e.movingPlaten == MovingPlaten::Top) {
+      sim.scene().walls[rig.top].velocity = Vec3(0, 0, -d * vel);
+    } else {
+      sim.scene().walls[rig.top].velocity = Vec3(0, 0, -0.5 * d * vel);
+      sim.scene().walls[rig.bottom].velocity = Vec3(0, 0, 0.5 * d * vel);
+    }
+  };
 
   std::vector<std::string> cols = {"axial_strain", "axial_displacement", "top_force", "bottom_force", "axial_stress"};
   if (e.test != TestKind::SingleParticle) cols.push_back("lateral_stress");
@@ -1103,7 +1274,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       if (!failed && top > peak) { peak = top; peakDisp = eps * rig.H0; }
       if (!failed && peak > 0 && top < 0.5 * peak && !sim.bondBreaks().empty()) failed = true;
     }
-    if (smp.next < smp.targets.size()) {
+    if (smp.next < smp.targets.size() && !smp.path) {
       const double target = smp.targets[smp.next];
       if (eps >= target - smp.halfWidth) {
         smp.sum[0] += eps;
@@ -1118,6 +1289,29 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       if (eps >= target + smp.halfWidth) {
         emitRow(target);
         ++smp.next;
+      }
+    } else if (smp.next < smp.targets.size()) {
+      // non-monotonic path: the window is centred on the row's strain in the current direction; at a
+      // turning point it is one-sided (the approach) and the row is emitted where the platen reverses
+      const double target = smp.targets[smp.next];
+      const double d = smp.dir[smp.next];
+      const bool turn = smp.turn[smp.next] != 0;
+      if (d * eps >= d * target - smp.halfWidth) {
+        smp.sum[0] += eps;
+        smp.sum[1] += top;
+        smp.sum[2] += bot;
+        smp.sum[3] += lateralStress(sim, rig);
+        const double A = area(sim.scene(), rig);
+        smp.sum[4] += A;
+        smp.sum[5] += A * height(sim.scene(), rig);
+        ++smp.count;
+      }
+      if (d * eps >= d * target + (turn ? 0.0 : smp.halfWidth)) {
+        emitRow(target);
+        ++smp.next;
+        if (turn) setPlatenDirection(smp.dir[smp.next]);
+        // rows done while unloading: scans not yet reached are taken on the way up to them
+        if (smp.next == smp.targets.size() && d < 0 && nextScan < scanTargets.size()) setPlatenDirection(1);
       }
     }
     handleScans(eps, false);

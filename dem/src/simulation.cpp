@@ -419,6 +419,7 @@ TimestepEstimate Simulation::estimateTimestep() const {
   const auto& wp = mNeighbors.wallParticle();
   for (std::size_t w = 0; w + 1 < wrow.size() && w < mScene.walls.size(); ++w)
     for (auto k = wrow[w]; k < wrow[w + 1]; ++k) {
+      if (!wallActive(static_cast<Index>(w))) break;
       const std::size_t i = wp[k];
       double ov; Vec3 nn, cp;
       if (!mScene.walls[w].distance(P.position(i), P.radius[i], 0, ov, nn, cp) || ov <= 0) continue;
@@ -522,6 +523,15 @@ Index Simulation::addParticles(const std::vector<SphereSpec>& spheres, const std
     throw;
   }
   return static_cast<Index>(n0);
+}
+
+void Simulation::setWallActive(Index wall, bool active) {
+  if (wall < 0 || static_cast<std::size_t>(wall) >= mScene.walls.size())
+    throw Error({ErrorKind::Value, "", "wall", std::to_string(wall), "no such wall",
+                 "0.." + std::to_string(static_cast<long long>(mScene.walls.size()) - 1)});
+  if (mWallOff.size() < mScene.walls.size()) mWallOff.resize(mScene.walls.size(), 0);
+  mWallOff[static_cast<std::size_t>(wall)] = active ? 0 : 1;
+  if (!active && static_cast<std::size_t>(wall) < mWallForces.size()) mWallForces[static_cast<std::size_t>(wall)] = WallForce{};
 }
 
 void Simulation::step() {
@@ -662,6 +672,10 @@ void Simulation::stageContactForces() {
     for (std::size_t w = 0; w < nWalls; ++w) {
       const Wall& wall = mScene.walls[w];
       const std::int64_t b0 = std::max(e0, wrow[w]), b1 = std::min(e1, wrow[w + 1]);
+      if (!wallActive(static_cast<Index>(w))) {  // setWallActive(w, false): no contacts, histories cleared
+        for (std::int64_t k = b0; k < b1; ++k) WH[k] = ContactHistory{};
+        continue;
+      }
       for (std::int64_t k = b0; k < b1; ++k) {
         const std::int32_t i = WP[k];
         const Vec3 c(X[i], Y[i], Z[i]);
@@ -791,7 +805,9 @@ double Simulation::integrateParallel(bool predict) {
 
 void Simulation::stagePredict() {
   mDampingWork += integrateParallel(true);
-  for (auto& wall : mScene.walls) {
+  for (std::size_t w = 0; w < mScene.walls.size(); ++w) {
+    Wall& wall = mScene.walls[w];
+    if (!wallActive(static_cast<Index>(w))) continue;  // an inactive wall stays where it was switched off
     wall.point += wall.velocity * mDt;
     if (wall.kind == WallKind::Cylinder) {
       wall.radius += wall.radialVelocity * mDt;
@@ -810,7 +826,7 @@ void Simulation::stageIntegrate() {
 void Simulation::stageWalls() {
   for (std::size_t w = 0; w < mScene.walls.size(); ++w) {
     Wall& wall = mScene.walls[w];
-    if (wall.servo.enabled) {
+    if (wall.servo.enabled && wallActive(static_cast<Index>(w))) {
       const double area = wall.servoArea();
       const double sigma = mWallForces[w].normalForce / area;
       double gain = wall.servo.gain;
@@ -911,6 +927,7 @@ void Simulation::forEachTouching(const std::function<void(const ContactInput&, c
   const auto& WH = mNeighbors.wallHistory();
   for (std::size_t w = 0; w + 1 < wrow.size() && w < mScene.walls.size(); ++w)
     for (auto k = wrow[w]; k < wrow[w + 1]; ++k) {
+      if (!wallActive(static_cast<Index>(w))) break;
       const std::size_t i = wp[k];
       double ov; Vec3 nn, cp;
       if (!mScene.walls[w].distance(P.position(i), P.radius[i], 0, ov, nn, cp) || ov <= 0) continue;

@@ -120,6 +120,7 @@ void checkWallPenetration(const Simulation& sim, double maxRatio) {
   const Particles& P = sc.particles;
   for (std::size_t w = 0; w < sc.walls.size(); ++w) {
     const Wall& W = sc.walls[w];
+    if (!sim.wallActive(static_cast<Index>(w))) continue;  // out of the force loop (Simulation::setWallActive)
     for (std::size_t k = 0; k < P.size(); ++k) {
       double ov = 0;
       Vec3 n, cp;

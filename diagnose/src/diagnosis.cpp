@@ -909,6 +909,21 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
           }
         if (perturbed) {
           ObservableSet o0 = h.observables(rf.baseline.state), o1 = h.observables(p);
+          // session 5: the force ratio's relative floor is taken of its signal 1 − ratio (what wall friction
+          // changes), not of the ratio ≈ 1 itself; the DEM's own run-to-run spread (next loop) and the
+          // recording's noise stay floors. 3 % of the ratio (0.025 on case_07) was 5× the measured chaos
+          // (0.0046) and made a 5 % force-ratio change (μ_w 0.073 -> 0.1) worth only 1.6 σ.
+          if (opt.demRatioSignalFloor && h.scales.count("force_ratio") && h.recObs.count("force_ratio")) {
+            const auto& y = h.recObs.at("force_ratio").y;
+            if (y.size() >= 5) {
+              double d2 = 0, ms = 0;
+              for (std::size_t i = 1; i + 1 < y.size(); ++i) d2 += std::pow(y[i + 1] - 2 * y[i] + y[i - 1], 2);
+              for (double v : y) ms += (1 - v) * (1 - v);
+              const double noise = std::sqrt(d2 / (y.size() - 2) / 6.0);
+              rf.ratioScaleBefore = h.scales.at("force_ratio");
+              h.scales["force_ratio"] = std::max(noise, full.relFloor * std::sqrt(ms / y.size()));
+            }
+          }
           for (auto& [n, s] : h.scales) {
             if (!o0.count(n) || !o1.count(n) || o0.at(n).y.size() != o1.at(n).y.size() || o0.at(n).y.empty()) continue;
             double ss = 0;
@@ -917,6 +932,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
             rf.chaosScale[n] = fl;
             s = std::max(s, fl);
           }
+          if (rf.ratioScaleBefore > 0) rf.ratioScaleAfter = h.scales.at("force_ratio");
           rf.baseline.misfit = h.misfit(rf.baseline.state, full);
         }
       }
@@ -946,7 +962,32 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
             }
           if (differs && h.affords(2)) starts.push_back(alt);
           auto sm = h.misfits(starts, full);
-          if (sm.size() > 1 && sm[1].total < sm[0].total) f0 = starts[1];
+          // session 5: compare the starts at the recorded stress level. An effect such as wall friction
+          // raises the platen stress, so the unrescaled start nearer the truth lost on axial stress
+          // (case_07: μ_w 0.099 lost to 0.074, the fit ended at 0.0727 vs truth 0.1, while with the
+          // same kn and μ = 0.5 the force ratio averages 0.835 at 0.1 vs 0.875 at 0.073, recorded 0.835).
+          // Each start's stiffness × median(recorded / simulated axial stress), one batch, best of all.
+          std::vector<ModelState> resc;
+          for (const auto& st : starts) {
+            auto so = h.tryObservables(st);
+            if (!so) continue;
+            const double ratio = medianStressRatio(h, *so);
+            if (std::abs(ratio - 1) < 0.05) continue;
+            for (const auto& fp : hfin)
+              if (isStiffness(fp.name) && st.params.count(fp.name)) {
+                ModelState r = st;
+                r.params[fp.name] = std::clamp(st.params.at(fp.name) * ratio, fp.bound.lo, fp.bound.hi);
+                if (r.params[fp.name] != st.params.at(fp.name)) resc.push_back(r);
+                break;
+              }
+          }
+          double bestStart = sm[0].total;
+          if (sm.size() > 1 && sm[1].total < sm[0].total) f0 = starts[1], bestStart = sm[1].total;
+          if (!resc.empty() && h.affords(static_cast<int>(resc.size()))) {
+            auto rm = h.misfits(resc, full);
+            for (std::size_t i = 0; i < resc.size(); ++i)
+              if (rm[i].total < bestStart) f0 = resc[i], bestStart = rm[i].total;
+          }
         }
         rf.final = refineFit(h, f0, hfin, opt.refineIterations, opt.refineStep);
         // keep the best state simulated so far with these effects (LM only ever accepts improving
@@ -1200,6 +1241,7 @@ Json diagnosisJson(const Diagnosis& d) {
     j["refinement"] = {{"simulator", d.refinement.simulator}, {"completed", d.refinement.completed}, {"note", d.refinement.note},
                        {"delta_bic", d.refinement.deltaBic}, {"confirmed", d.refinement.confirmed},
                        {"chaos_scale", d.refinement.chaosScale},
+                       {"force_ratio_scale", {{"before", d.refinement.ratioScaleBefore}, {"dem_stage", d.refinement.ratioScaleAfter}}},
                        {"effect_fit", d.refinement.effectFit.fitted.empty()
                                           ? Json(nullptr)
                                           : Json{{"effects", d.refinement.effectFit.state.effects},

@@ -35,7 +35,8 @@ const std::vector<EffectCandidate>& effectCandidates() {
        {"fractured_fraction"}},
       {"hertz_contact", "Hertz–Mindlin contact law instead of linear springs",
        "stress–strain curve concave-up from the origin (σ ∝ ε^{3/2} at small strain); tangent stiffness grows "
-       "with stress",
+       "with stress; on unload–reload loops (fabric nearly frozen) the unloading modulus grows as σ_rev^{1/3} "
+       "with the reversal stress (linear springs: σ_rev^0), the *_loop observables",
        {{"shear_modulus", "Pa", 1e6, 1e11, 1e9, 1e9, true, true}},
        {"axial_stress"}},
   };

@@ -41,8 +41,12 @@ class DemSimulator final : public Simulator {
   }
   std::string name() const override { return "grainlab DEM (runExperiment)"; }
   std::set<std::string> predicts() const override {
+    // the "_loop" observables: unload–reload rows of a non-monotonic strain path, which runExperiment
+    // replays in row order (the column model follows the virgin curve only and does not predict them)
     return {"axial_stress", "bottom_stress", "force_ratio", "lateral_stress", "deviator_stress", "volumetric_strain",
-            "fractured_fraction", "uz_by_height", "uz_by_radius", "rotation_mean", "rotation_by_height", "fractured_by_height"};
+            "fractured_fraction", "uz_by_height", "uz_by_radius", "rotation_mean", "rotation_by_height", "fractured_by_height",
+            "axial_stress_loop", "bottom_stress_loop", "lateral_stress_loop", "deviator_stress_loop", "volumetric_strain_loop",
+            "fractured_fraction_loop", "loop_modulus"};
   }
   std::set<std::string> supportsEffects() const override {
     std::set<std::string> s = {"hertz_contact"};

@@ -17,14 +17,22 @@ std::map<std::string, double> observableScales(const ObservableSet& rec, const M
     double noise = 0;
     if (!o.isProfile && o.y.size() >= 5) {
       double d2 = 0;
+      // within one region only (a loop observable has one region per branch: no cusps, no jumps)
+      std::size_t n2 = 0;
       for (std::size_t i = 1; i + 1 < o.y.size(); ++i) {
+        if (o.branches && (o.region[i - 1] != o.region[i] || o.region[i + 1] != o.region[i])) continue;
         double v = o.y[i + 1] - 2 * o.y[i] + o.y[i - 1];
         d2 += v * v;
+        ++n2;
       }
-      noise = std::sqrt(d2 / (o.y.size() - 2) / 6.0);
+      if (n2 > 0) noise = std::sqrt(d2 / n2 / 6.0);
     }
     // profiles are normalised (u/δ ~ 1): floor on the scale of 1 rather than of the mean
     double floorAbs = o.isProfile ? opt.relFloor : 1e-12;
+    if (o.logValued) {  // ln values: a relative floor of the quantity is an absolute one of its logarithm
+      s[name] = std::max(noise, opt.relFloor);
+      continue;
+    }
     s[name] = std::max({noise, opt.relFloor * rms, floorAbs});
   }
   return s;
@@ -84,7 +92,7 @@ MisfitResult computeMisfit(const ObservableSet& rec, const ObservableSet& sim, c
       sc.lag1 = den > 0 ? num / den : 0;
     }
     // windows: strain windows for curves; one region per (scan, bin) for profiles
-    if (R.isProfile || R.name == "rotation_mean") {
+    if (R.isProfile || R.name == "rotation_mean" || R.name == "loop_modulus") {
       for (std::size_t i = 0; i < R.y.size(); ++i) {
         if (!sc.used[i]) continue;
         WindowScore w;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <unordered_map>
 
 namespace grainlab::diagnose {
@@ -31,6 +32,60 @@ Observable curve(const std::string& name, const std::string& yl, const std::vect
   return o;
 }
 
+/// Rows of a non-monotonic strain path that lie on the virgin loading curve (strain above every earlier
+/// row); the others belong to unload–reload loops. All rows of a monotonic recording are virgin.
+std::vector<char> virginRows(const std::vector<double>& e) {
+  std::vector<char> v(e.size(), 1);
+  double mx = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    v[i] = e[i] > mx;
+    mx = std::max(mx, e[i]);
+  }
+  return v;
+}
+
+/// The loop rows of a curve as "<name>_loop", one region per branch ("loop k unloading|reloading from
+/// strain a"), so that noise scales (second differences) and windows stay within a branch.
+Observable loopCurve(const std::string& name, const std::string& yl, const std::vector<double>& e, const std::vector<double>& y,
+                     const std::vector<char>& virgin, const std::vector<char>& keep) {
+  Observable o;
+  o.name = name + "_loop";
+  o.xLabel = "axial strain";
+  o.yLabel = yl + " (unload–reload loops)";
+  o.branches = true;
+  int loop = 0;
+  double from = 0;
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    if (virgin[i]) continue;
+    if (i > 0 && virgin[i - 1]) ++loop, from = e[i - 1];
+    const bool unloading = i > 0 && e[i] < e[i - 1];
+    if (!keep[i]) continue;
+    o.x.push_back(e[i]);
+    o.y.push_back(y[i]);
+    o.strain.push_back(e[i]);
+    o.region.push_back(fmt::format("loop {} {} (reversal at strain {:.4g})", loop, unloading ? "unloading" : "reloading", from));
+  }
+  return o;
+}
+
+/// Unloading secant modulus of every unload–reload loop, dσ/dε from the reversal row (the last virgin
+/// row) to the loop's lowest strain, as ln(M / 1 Pa); -1 where the stress did not fall.
+std::vector<double> loopModuli(const std::vector<double>& e, const std::vector<double>& y, const std::vector<char>& virgin,
+                               std::vector<double>* reversalStrain) {
+  std::vector<double> out;
+  for (std::size_t i = 1; i < e.size(); ++i) {
+    if (virgin[i] || !virgin[i - 1]) continue;
+    const std::size_t r = i - 1;
+    std::size_t v = i;
+    for (std::size_t j = i; j < e.size() && !virgin[j]; ++j)
+      if (e[j] < e[v]) v = j;
+    const double de = e[r] - e[v], ds = y[r] - y[v];
+    out.push_back(de > 0 && ds > 0 ? std::log(ds / de) : -1.0);
+    if (reversalStrain) reversalStrain->push_back(e[r]);
+  }
+  return out;
+}
+
 }  // namespace
 
 ObservableSet extractObservables(const Recording& rec, const ObservableOptions& opt, const Recording* maskFrom) {
@@ -39,7 +94,16 @@ ObservableSet extractObservables(const Recording& rec, const ObservableOptions& 
   const Table& L = rec.load;
   const auto& e = L.col("axial_strain");
   const double area = rec.setup.area();
-  std::vector<char> all(e.size(), 1);
+  // virgin loading rows keep the observables' names; unload–reload rows (non-monotonic path) become
+  // "<name>_loop" observables (monotonic recordings: all rows virgin, nothing changes)
+  const std::vector<char> all = virginRows(e);
+  const bool loops = std::find(all.begin(), all.end(), 0) != all.end();
+  const std::vector<char> every(e.size(), 1);
+  auto addLoop = [&](const std::string& name, const std::string& yl, const std::vector<double>& y) {
+    if (!loops) return;
+    Observable o = loopCurve(name, yl, e, y, all, every);
+    if (!o.y.empty()) out[o.name] = std::move(o);
+  };
   auto topStress = [&](const Recording& r) -> std::vector<double> {
     if (r.load.has("top_force")) {
       std::vector<double> s = r.load.col("top_force");
@@ -50,11 +114,33 @@ ObservableSet extractObservables(const Recording& rec, const ObservableOptions& 
     return {};
   };
   std::vector<double> top = topStress(rec), mTop = topStress(m);
-  if (!top.empty() && top.size() == e.size()) out["axial_stress"] = curve("axial_stress", "axial stress (top platen), Pa", e, top, all, "top platen");
+  if (!top.empty() && top.size() == e.size()) {
+    out["axial_stress"] = curve("axial_stress", "axial stress (top platen), Pa", e, top, all, "top platen");
+    addLoop("axial_stress", "axial stress (top platen), Pa", top);
+    if (loops && mTop.size() == e.size()) {
+      // the Hertz signature: how the unloading modulus grows with the reversal stress (σ^{1/3} vs σ^0)
+      std::vector<double> at;
+      const std::vector<double> lm = loopModuli(e, top, all, &at), mm = loopModuli(e, mTop, virginRows(m.load.col("axial_strain")), nullptr);
+      Observable o;
+      o.name = "loop_modulus";
+      o.xLabel = "axial strain at the reversal";
+      o.yLabel = "ln(unloading secant modulus / Pa)";
+      o.logValued = true;
+      for (std::size_t k = 0; k < lm.size() && k < mm.size(); ++k) {
+        if (mm[k] < 0) continue;  // the recording's stress did not fall on this loop
+        o.x.push_back(at[k]);
+        o.y.push_back(lm[k] < 0 ? 0.0 : lm[k]);
+        o.strain.push_back(at[k]);
+        o.region.push_back(fmt::format("loop {} (reversal at strain {:.4g})", k + 1, at[k]));
+      }
+      if (!o.y.empty()) out[o.name] = std::move(o);
+    }
+  }
   if (L.has("bottom_force") && m.load.has("bottom_force")) {
     std::vector<double> b = L.col("bottom_force");
     for (double& v : b) v /= area;
     out["bottom_stress"] = curve("bottom_stress", "bottom-platen stress, Pa", e, b, all, "bottom platen");
+    addLoop("bottom_stress", "bottom-platen stress, Pa", b);
     if (!top.empty() && m.load.has("top_force")) {
       double mx = 0;
       for (double v : mTop) mx = std::max(mx, v);
@@ -62,14 +148,17 @@ ObservableSet extractObservables(const Recording& rec, const ObservableOptions& 
       std::vector<double> r(e.size(), 0.0);
       const auto& mb = m.load.col("bottom_force");
       for (std::size_t i = 0; i < e.size(); ++i) {
-        keep[i] = mTop[i] > opt.ratioMinFraction * mx && std::isfinite(mb[i] / m.load.col("top_force")[i]);
+        keep[i] = all[i] && mTop[i] > opt.ratioMinFraction * mx && std::isfinite(mb[i] / m.load.col("top_force")[i]);
         r[i] = top[i] != 0 ? b[i] / top[i] : 1.0;
       }
       out["force_ratio"] = curve("force_ratio", "bottom / top force", e, r, keep, "bottom vs top platen");
     }
   }
   for (const char* c : {"lateral_stress", "deviator_stress", "volumetric_strain", "fractured_fraction"})
-    if (L.has(c) && m.load.has(c)) out[c] = curve(c, c, e, L.col(c), all, "whole specimen");
+    if (L.has(c) && m.load.has(c)) {
+      out[c] = curve(c, c, e, L.col(c), all, "whole specimen");
+      addLoop(c, c, L.col(c));
+    }
 
   // grain fields from the scans (binned on the recording's scan 0)
   if (m.scans.size() >= 2 && rec.scans.size() == m.scans.size()) {

@@ -1,5 +1,6 @@
 #include "grainlab/diagnose/recording.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -42,10 +43,18 @@ Recording readRecording(const std::string& dir) {
   rec.load = e.curves;
   const std::string lp = (fs::path(dir) / e.curvesFile).string();
   if (rec.load.rows() < 3) throwFormat(lp, "rows", fmt::format("{}", rec.load.rows()), "too few samples for a diagnosis", ">= 3");
+  // increasing strains (a monotonic test), or a loading path with unload–reload loops (rows in order,
+  // docs/dem-scenarios.md "Loading path"): no repeated strain in consecutive rows, none below 0
   const auto& eps = rec.load.col("axial_strain");
-  for (std::size_t i = 1; i < eps.size(); ++i)
-    if (!(eps[i] > eps[i - 1]))
-      throwValue(lp, fmt::format("axial_strain (row {})", i + 2), fmt::format("{}", eps[i]), "axial strain must increase");
+  const bool monotonic = std::is_sorted(eps.begin(), eps.end());
+  for (std::size_t i = 0; i < eps.size(); ++i) {
+    if (i > 0 && eps[i] == eps[i - 1])
+      throwValue(lp, fmt::format("axial_strain (row {})", i + 2), fmt::format("{}", eps[i]),
+                 "axial strain repeats the previous row", "increasing strains, or a loading path that moves between rows");
+    if (!monotonic && eps[i] < 0)
+      throwValue(lp, fmt::format("axial_strain (row {})", i + 2), fmt::format("{}", eps[i]),
+                 "a loading path with unload–reload loops must stay at axial strain >= 0", ">= 0");
+  }
   for (const dem::Scan& sc : e.scans) {
     rec.scans.push_back(fromDemScan(sc));
   }

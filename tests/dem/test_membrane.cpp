@@ -287,9 +287,18 @@ TEST(Membrane, TriaxialKeepsCellPressureAndComparesWithRigidServo) {
   o.stress = false;
   o.maxSteps = 200000;  // guard: consolidation + shear take far fewer
   std::vector<MembraneDiagnostics> diags;
-  o.observer = [&diags](const Simulation& sim, double eps) {
+  int moldRows = 0;
+  o.observer = [&diags, &moldRows](const Simulation& sim, double eps) {
     const auto* mp = dynamic_cast<const MembranePressureEffect*>(sim.effect("membrane_pressure"));
     if (!mp) return;
+    // the membrane was installed after the rigid-wall consolidation: the mold is out of the force loop
+    for (std::size_t w = 0; w < sim.scene().walls.size(); ++w)
+      if (sim.scene().walls[w].name == "mold") {
+        EXPECT_FALSE(sim.wallActive(static_cast<Index>(w)));
+        EXPECT_EQ(sim.wallForces()[w].normalForce, 0.0);
+        EXPECT_EQ(sim.wallForces()[w].contacts, 0);
+        ++moldRows;
+      }
     const MembraneDiagnostics d = membraneDiagnostics(sim, *mp);
     diags.push_back(d);
     std::printf("[membrane-diag] eps %.3f p %.0f contact %.0f inrow %.0f diag %.0f (shear %.0f) sum %.0f hoop %.4f diag %.4f R %.4e h %.4e\n", eps,
@@ -310,6 +319,7 @@ TEST(Membrane, TriaxialKeepsCellPressureAndComparesWithRigidServo) {
   // force balance of the membrane nodes: what the grains feel beyond the cell pressure is what the
   // bonds push inward (hoop and diagonal bonds), up to the nodes' inertia
   ASSERT_EQ(diags.size(), a.curves.rows());
+  EXPECT_EQ(moldRows, static_cast<int>(a.curves.rows())) << "the rigid mold of the consolidation stays in the scene";
   for (const auto& d : diags) {
     EXPECT_NEAR(d.contactStress - d.pressureStress, d.inRowBondStress + d.diagonalBondStress, 0.12 * 2e4);
     EXPECT_NEAR(d.pressureStress, 2e4, 1e-6);
@@ -325,15 +335,19 @@ TEST(Membrane, TriaxialKeepsCellPressureAndComparesWithRigidServo) {
   for (std::size_t i = 0; i < lat.size(); ++i)
     std::printf("[membrane] eps %.3f  lateral %.0f  q_membrane %.0f  q_rigid %.0f  ev_membrane %.4f  ev_rigid %.4f\n",
                 a.curves.col("axial_strain")[i], lat[i], qa[i], qb[i], eva[i], evb[i]);
-  // NOT the 2 % of the issue: the measured σ_lat starts below σ3 (the sheet spans grooves of the grain
-  // surface and carries part of the pressure in its bonds) and rises with strain (the laterally fixed
-  // edge rings and the bonded sheet confine the specimen); see docs/dem-scenarios.md "Flexible membrane".
+  // Membrane installed on the rigidly consolidated specimen (seed ch. 9) with in-plane bond shear: σ_lat
+  // 0.885 σ3 at 0.5 % rising to 1.19 σ3 at 6 % (session 5). NOT the 2 % of the issue: the ring still
+  // shrinks 1.9 % onto the grain envelope when the pressure comes on, the bonded sheet's hoop tension
+  // (E t ε_θ / R) and in-plane diagonal shear grow with the bulging, and the contact force exceeds the node
+  // balance by ≈ 0.1 σ3 (docs/dem-scenarios.md "Flexible membrane"). The membrane built before consolidation
+  // (install_after_consolidation = 0, full 3D bond shear) gives 0.61 -> 1.60 σ3 and fails these bounds.
   std::printf("[membrane] lateral stress / sigma3: first %.3f last %.3f, worst departure %.3f\n", lat.front() / 2e4,
               lat.back() / 2e4, worst);
-  for (double l : lat) EXPECT_GT(l, 0.4 * 2e4);
-  for (double l : lat) EXPECT_LT(l, 2.5 * 2e4);
+  EXPECT_NEAR(lat.front() / 2e4, 1.0, 0.15);
+  for (double l : lat) EXPECT_GT(l, 0.85 * 2e4);
+  for (double l : lat) EXPECT_LT(l, 1.25 * 2e4);
   // small strain: the membrane and the rigid servo give similar deviators (same specimen, same contacts)
-  EXPECT_NEAR(qa[0] / qb[0], 1.0, 0.25);
+  EXPECT_NEAR(qa[0] / qb[0], 1.0, 0.15);
   EXPECT_GT(qa.back(), 0.2 * 2e4);
   for (double v : eva) EXPECT_TRUE(std::isfinite(v));
   // outputs: load.csv with the contract names, spheres flagged, membrane surface series

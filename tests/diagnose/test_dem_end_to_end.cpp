@@ -3,10 +3,13 @@
 // DEM re-fit, as `grainlab diagnose --forward dem` does.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include "grainlab/diagnose/diagnosis.h"
 #include "grainlab/diagnose/forward_model.h"
+#include "grainlab/diagnose/observables.h"
 
 #if __has_include("grainlab/dem/scenario.h")
 #include "grainlab/dem/scenario.h"
@@ -66,6 +69,57 @@ std::string makeTinyBundle(const std::string& name, double muWall) {
   writeRecording(rec, (dir / "bundle").string());
   return (dir / "bundle").string();
 }
+
+std::vector<double> strainSteps(double from, double to, double h) {
+  std::vector<double> v;
+  const int n = static_cast<int>(std::lround(std::abs(to - from) / h));
+  for (int i = 1; i <= n; ++i) v.push_back(from + (to > from ? 1 : -1) * h * i);
+  return v;
+}
+
+/// The same specimen on an unload–reload path (0.1 % rows to 1.5 %, a 0.15 %-deep loop in 0.025 % rows,
+/// on to 3.5 %, the same loop, on to 4 %), made by the DEM with Hertz–Mindlin contacts (G = 3e8 Pa) or
+/// with linear ones (kn = 5e4 N/m, the control). No scans beyond scan 0: the loops are the evidence.
+std::string makeTinyLoopBundle(const std::string& name, bool hertz) {
+  std::string p1 = std::string(GRAINLAB_SHARED_DIR) + "/experiments/P1_wall_friction_public";
+  Recording src = readRecording(p1);
+  Recording t;
+  t.setup = src.setup;
+  t.setup.axialStrainRate = 10.0;
+  Scan s0 = src.scans[0];
+  s0.hasOrientation = false;
+  t.scans = {s0};
+  std::vector<double> path;
+  double at = 0;
+  for (auto [top, depth] : {std::pair{0.015, 0.0015}, std::pair{0.035, 0.0015}, std::pair{0.04, 0.0}}) {
+    for (double v : strainSteps(at, top, 1e-3)) path.push_back(v);
+    at = top;
+    if (depth > 0) {
+      for (double v : strainSteps(top, top - depth, 2.5e-4)) path.push_back(v);
+      for (double v : strainSteps(top - depth, top, 2.5e-4)) path.push_back(v);
+    }
+  }
+  t.load = grainlab::Table({"axial_strain"});
+  for (double v : path) t.load.addRow({v});
+  fs::path dir = fs::temp_directory_path() / ("grainlab_diag_dem_loop_" + name);
+  fs::remove_all(dir);
+  writeRecording(t, (dir / "template").string());
+  grainlab::dem::Experiment e = grainlab::dem::readExperiment((dir / "template").string());
+  grainlab::dem::Model m;
+  if (hertz) {
+    m.setContactLaw("hertz");
+    m.set("contact.shear_modulus", 3e8);
+    m.set("contact.poisson", 0.2);
+  } else {
+    m.set("contact.normal_stiffness", 5e4);
+  }
+  m.set("time.strain_rate", 25.0);
+  auto r = grainlab::dem::runExperiment(e, m);
+  Recording rec = t;
+  rec.load = r.curves;
+  writeRecording(rec, (dir / "bundle").string());
+  return (dir / "bundle").string();
+}
 #endif
 
 Diagnosis run(const std::string& bundle) {
@@ -106,6 +160,40 @@ TEST(DemEndToEnd, TinyControlRecordingGivesEmptyList) {
     GTEST_SKIP() << "shared P1 specimen absent";
   std::string b = makeTinyBundle("control", 0.0);
   Diagnosis d = run(b);
+  EXPECT_TRUE(d.missing.empty()) << d.summary;
+#endif
+}
+
+// Hertz vs linear contacts from unload–reload loops (session 5): the monotonic curve cannot tell them
+// apart on this loose packing (docs/diagnose.md, "Known limits"); the loops' unloading modulus grows
+// with the reversal stress for Hertz (σ^{1/3} and the fabric) and hardly for linear springs.
+TEST(DemEndToEnd, TinyHertzLoopRecordingNamesHertzContact) {
+#ifndef GRAINLAB_TEST_HAVE_DEM
+  GTEST_SKIP() << "this build has no DEM scenario runner";
+#else
+  if (!fs::exists(std::string(GRAINLAB_SHARED_DIR) + "/experiments/P1_wall_friction_public/scan_000.csv"))
+    GTEST_SKIP() << "shared P1 specimen absent";
+  std::string b = makeTinyLoopBundle("hertz", true);
+  Recording rec = readRecording(b);
+  ObservableSet obs = extractObservables(rec);
+  ASSERT_TRUE(obs.count("loop_modulus"));
+  ASSERT_EQ(obs.at("loop_modulus").y.size(), 2u);
+  ASSERT_TRUE(obs.count("axial_stress_loop"));
+  EXPECT_EQ(obs.at("axial_stress_loop").y.size(), 24u);  // 2 loops × (6 down + 6 up)
+  Diagnosis d = run(b);
+  ASSERT_EQ(d.missing.size(), 1u) << d.summary;
+  EXPECT_EQ(d.missing[0].name, "hertz_contact");
+  EXPECT_LT(d.final.misfit.total, d.baseline.misfit.total);
+#endif
+}
+
+TEST(DemEndToEnd, TinyLinearLoopControlGivesEmptyList) {
+#ifndef GRAINLAB_TEST_HAVE_DEM
+  GTEST_SKIP() << "this build has no DEM scenario runner";
+#else
+  if (!fs::exists(std::string(GRAINLAB_SHARED_DIR) + "/experiments/P1_wall_friction_public/scan_000.csv"))
+    GTEST_SKIP() << "shared P1 specimen absent";
+  Diagnosis d = run(makeTinyLoopBundle("linear", false));
   EXPECT_TRUE(d.missing.empty()) << d.summary;
 #endif
 }

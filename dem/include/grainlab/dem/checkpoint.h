@@ -123,6 +123,10 @@ void requireMatchingInputs(const CheckpointInfo& info, const std::map<std::strin
 /// file comment) and returns the state blocks. Throws a Value error when the sizes (particles, bonds,
 /// walls and their names/kinds) or the thread count differ, Format errors for a damaged file.
 std::map<std::string, StateBlock> restoreCheckpoint(const std::string& path, Simulation& sim);
+/// The state blocks of a checkpoint without restoring anything (e.g. to replay a change of the scene's
+/// size — a membrane installed after consolidation — before restoreCheckpoint). Io / Format errors as
+/// readCheckpointInfo.
+std::map<std::string, StateBlock> readCheckpointBlocks(const std::string& path);
 
 /// Bitwise comparison of the complete engine state of two simulations (what a checkpoint holds):
 /// "" when identical, else the first difference, e.g. "particles.vx[12]: 0.1 vs 0.10000000000000001".

@@ -1,5 +1,6 @@
 /// @file membrane.h
-/// @brief Flexible membrane of bonded spheres for triaxial tests (seed ch. 9, Cil & Alshibli 2014).
+/// @brief Flexible membrane of bonded spheres for triaxial tests (seed ch. 9, Cil & Alshibli 2014): built
+/// into a Scene (addMembrane) or installed into a running Simulation after consolidation (installMembrane).
 ///
 /// Geometry (seed): a cylinder of `rows` × `perRow` membrane spheres of radius r_m whose centres lie
 /// at radius R_c = R_specimen + r_m about the specimen axis; row k at height z_k, rows spaced h
@@ -49,6 +50,8 @@
 
 #include "grainlab/core/params.h"
 #include "grainlab/core/types.h"
+#include "grainlab/dem/bonds.h"
+#include "grainlab/dem/particles.h"
 #include "grainlab/dem/contact_law.h"
 #include "grainlab/dem/effect.h"
 
@@ -100,6 +103,18 @@ struct MembraneMesh {
 /// contact bonds to `scene`. Throws Value error for bad options (naming the field).
 MembraneMesh addMembrane(Scene& scene, const MembraneOptions& options);
 
+/// The membrane's spheres (node order, row-major) and bonds as specs for a scene whose next particle
+/// index is `firstIndex` (BondSpec::i/j = firstIndex + node). The returned mesh has no bond indices yet.
+MembraneMesh membraneSpecs(const MembraneOptions& options, Index firstIndex, std::vector<SphereSpec>& spheres,
+                           std::vector<BondSpec>& bonds);
+
+/// Installs a membrane into a running (initialized) simulation, between two steps (seed ch. 9: the membrane
+/// replaces the rigid lateral wall of the consolidated specimen): Simulation::addParticles with the spheres
+/// and contact bonds of membraneSpecs, so the bonds are stress-free (zero strain) in the installed shape.
+/// Returns the mesh with its bond indices. Errors of addParticles (e.g. the time step exceeds the new
+/// critical one) leave the simulation unchanged.
+MembraneMesh installMembrane(Simulation& sim, const MembraneOptions& options);
+
 /// Membrane–grain contact law: pairs with exactly one sphere of radius r_m use a linear law
 /// (kn, ks, Coulomb μ, incremental shear); two overlapping membrane spheres repel with membraneKn
 /// (normal only); everything else goes to the wrapped grain law.
@@ -130,7 +145,10 @@ class MembraneContactLaw final : public ContactLaw {
 /// negative = internal pressure, outward), direction (0 seed radial, 1 quadrilateral normal),
 /// inner_surface (0/1), diagonal_tension_only (0, default: full contact bonds as the seed; 1,
 /// experimental: the row-to-row bonds carry tension only, no compression and no shear, and repel
-/// once the two spheres overlap). Call attach() before Simulation::initialize; without a membrane it does nothing.
+/// once the two spheres overlap), in_plane_shear (0 default here; runExperiment sets the model's
+/// membrane.in_plane_shear, 1 by default: the radial part of every membrane bond's shear force is
+/// removed, so the sheet has no out-of-plane shear stiffness). Call attach() before Simulation::initialize
+/// (or attach() + setup() after Simulation::addParticles / installMembrane); without a membrane it does nothing.
 class MembranePressureEffect final : public Effect {
  public:
   explicit MembranePressureEffect(const ParamSet& p);
@@ -153,6 +171,7 @@ class MembranePressureEffect final : public Effect {
   /// the isotropic consolidation).
   void relaxBonds(Simulation& sim);
   bool diagonalTensionOnly() const { return mDiagonalTensionOnly != 0; }
+  bool inPlaneShear() const { return mInPlaneShear != 0; }
   double pressure() const { return mPressure; }
   void setPressure(double p) { mPressure = p; }
 
@@ -173,7 +192,7 @@ class MembranePressureEffect final : public Effect {
  private:
   ParamSet mParams;
   double mPressure;
-  int mDirection, mInner, mDiagonalTensionOnly;
+  int mDirection, mInner, mDiagonalTensionOnly, mInPlaneShear = 0;
   std::vector<std::int32_t> mNodeRow;  // node -> row
   MembraneMesh mMesh;
   Index mBottom = -1, mTop = -1;

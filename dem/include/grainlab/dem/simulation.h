@@ -12,6 +12,7 @@
 /// accumulating into its own force buffer; the buffers are summed in thread order, so results are
 /// bit-identical for a given thread count (and may differ in the last bits across thread counts).
 #pragma once
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -121,6 +122,15 @@ class Simulation {
   /// (unless forced; call setTimestep() first). On any error nothing is added. New particles start with zero
   /// force (their first half kick has no force). Returns n0. Particles are not re-sorted spatially.
   Index addParticles(const std::vector<SphereSpec>& spheres, const std::vector<BondSpec>& bonds);
+  /// Takes a wall out of the force loop (active = false) or puts it back, from the next force evaluation
+  /// on: an inactive wall has no contacts (its WallForce is zero, its contact histories are cleared), is not
+  /// moved (velocity, radial velocity and servo are ignored while inactive), does not enter the time-step
+  /// estimate, contacts() or the energy. Indices are unchanged (e.g. the rigid lateral walls of a triaxial
+  /// test once the flexible membrane carries sigma3). Saved in checkpoints. Value error for a bad index.
+  void setWallActive(Index wall, bool active);
+  bool wallActive(Index wall) const {
+    return wall < 0 || static_cast<std::size_t>(wall) >= mWallOff.size() || mWallOff[static_cast<std::size_t>(wall)] == 0;
+  }
   /// Critical time step for the current state (masses × density scaling, contacts, bonds).
   TimestepEstimate estimateTimestep() const;
 
@@ -173,6 +183,7 @@ class Simulation {
   std::vector<std::vector<BondBreakEvent>> mBreakBuf;
   std::vector<std::int64_t> mPairSplit, mWallSplit, mBondSplit, mPartSplit;
   std::vector<WallForce> mWallForces;
+  std::vector<std::uint8_t> mWallOff;              // per wall: 1 = inactive (setWallActive); may be shorter than walls
   std::vector<BondBreakEvent> mBreaks;
   double mTime = 0, mDt = 0, mDampingWork = 0, mKineticRef = 0;
   Index mStep = 0, mContactCount = 0, mPairContacts = 0;

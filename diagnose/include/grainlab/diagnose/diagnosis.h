@@ -52,6 +52,9 @@ struct DiagnoseOptions {
   /// Off by default: on the concealed Hertz case it moved μ 0.50 -> 0.45 (truth 0.54) and raised the
   /// misfit once the chaos floor was applied: the oedometer response does not identify μ.
   bool demFitFriction = false;
+  /// DEM stage (with the chaos floor): the force ratio's 3 % floor is taken of 1 − ratio (its signal)
+  /// instead of the ratio; the recording's noise and the DEM chaos floor still bound it from below.
+  bool demRatioSignalFloor = false;
   MisfitOptions misfit;
   ObservableOptions observables;
 };
@@ -109,6 +112,8 @@ struct Refinement {
   /// Per observable: RMS/√2 of the difference between the DEM baseline and the same run with its
   /// stiffness changed by 1e-4 (the DEM's chaotic run-to-run variability), used as a floor of s_o.
   std::map<std::string, double> chaosScale;
+  double ratioScaleBefore = 0;  ///< force_ratio scale before DiagnoseOptions::demRatioSignalFloor (0: not applied)
+  double ratioScaleAfter = 0;   ///< and the one the DEM stage used (after the chaos floor)
 };
 
 struct Diagnosis {

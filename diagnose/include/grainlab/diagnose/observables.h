@@ -13,6 +13,11 @@
 ///   rotation_mean       mean grain rotation angle (rad) per scan
 ///   rotation_by_height  mean rotation angle per scan and height bin
 ///   fractured_by_height fraction of fractured grains per scan and height bin
+///   <curve>_loop        a non-monotonic strain path (unload–reload loops): the curve's rows off the
+///                       virgin loading curve (strain not above every earlier row), regions per branch;
+///                       the curve itself keeps the virgin rows (all rows of a monotonic recording)
+///   loop_modulus        ln of each loop's unloading secant modulus (axial stress, reversal row to the
+///                       loop's lowest strain), one point per loop (region "loop k ...")
 #pragma once
 #include <map>
 #include <string>
@@ -30,6 +35,12 @@ struct Observable {
   std::vector<double> strain;        ///< axial strain each point belongs to (for windows / hold-out)
   std::vector<std::string> region;   ///< where the point is ("top platen", "scan 2, z/H 0.00-0.17", ...)
   bool isProfile = false;            ///< grain-field observable (x = bin centre)
+  /// Unload–reload observable ("<name>_loop"): each region is one branch of the loading path; its
+  /// noise level comes from second differences within a branch.
+  bool branches = false;
+  /// Values are natural logarithms (loop_modulus): the 3 % relative floor of the misfit scale is 0.03
+  /// in absolute terms (3 % of the modulus), not 3 % of the logarithm's size.
+  bool logValued = false;
 };
 using ObservableSet = std::map<std::string, Observable>;
 
