@@ -2,13 +2,16 @@
 # Issue 10 benchmark 2: the SMT_1 oedometer with 239 agglomerates of ~281 sub-spheres (seed SSP_4:
 # random BPM template, Rmin 0.045 mm, Rmax/Rmin 1.2; Table 7.3 contact and bond constants) to 10 %
 # axial strain. Prints wall time, steps, sphere-steps/s, max inertial number and peak memory.
-#   bench/dem/smt1_281.sh BUILD_DIR [THREADS=2] [DENSITY_SCALING=100] [SAFETY=0.5] [STRAIN=0.10] [MAX_STEPS]
+#   bench/dem/smt1_281.sh BUILD_DIR [THREADS=2] [DENSITY_SCALING=100] [SAFETY=0.8] [STRAIN=0.10] [MAX_STEPS]
+# SAFETY 0.8 is PFC's default time-step safety factor (the seed ran PFC3D); the time step is then
+# 0.8 x the critical one estimated from masses and the contact and bond stiffnesses at the start. Session 5 ran this problem at 0.5 and 0.8: the same curve within the
+# chaos of the run (bench/RESULTS.md, "session 5 (lead"). Run timed figures under `chrt -r 50` on a shared box.
 # Density scaling s raises the time step by sqrt(s) and the inertial number by sqrt(s) at the seed's
 # platen speed (0.1 m/s = 15.08 1/s); summary.json reports the maximum inertial number reached so the
 # quasi-static quality of the run is stated next to its time (bench/RESULTS.md).
 set -euo pipefail
 B=${1:?usage: smt1_281.sh BUILD_DIR [THREADS] [DENSITY_SCALING] [SAFETY] [STRAIN] [MAX_STEPS]}
-T=${2:-2}; S=${3:-100}; SAF=${4:-0.5}; STRAIN=${5:-0.10}; MAXSTEPS=${6:-}
+T=${2:-2}; S=${3:-100}; SAF=${4:-0.8}; STRAIN=${5:-0.10}; MAXSTEPS=${6:-}
 G="$B/apps/grainlab"
 D=$(cd "$(dirname "$0")/.." && pwd)/dem-seed
 W=${TMPDIR:-/tmp}/grainlab-smt1-281; rm -rf "$W"; mkdir -p "$W"
