@@ -22,23 +22,14 @@
 #include "grainlab/fusion/contact_forces.h"
 #include "grainlab/fusion/fusion_io.h"
 #include "grainlab/fusion/synthetic_case.h"
+#include "bench_common.h"
 
 using namespace grainlab;
 using namespace grainlab::fusion;
+using benchfusion::median;
+using benchfusion::parseList;
+using benchfusion::loadState;
 namespace fs = std::filesystem;
-
-static double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
-
-static std::vector<double> parseList(const char* s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  std::string t;
-  while (std::getline(ss, t, ',')) out.push_back(std::atof(t.c_str()));
-  return out;
-}
 
 struct State {
   double strain = 0;
@@ -53,16 +44,6 @@ static void saveState(const fs::path& dir, const SyntheticForceCase& c) {
   Table t({"fx", "fy", "fz"});
   for (const Vec3& f : c.trueForce) t.addRow({f.x(), f.y(), f.z()});
   writeCsv((dir / "truth.csv").string(), t);
-}
-
-static SyntheticForceCase loadState(const fs::path& dir) {
-  SyntheticForceCase c;
-  c.grains = readForceGrainsCsv((dir / "grains.csv").string());
-  c.contacts = readContactsCsv((dir / "contacts.csv").string(), c.grains.size());
-  c.loads = readLoadsCsv((dir / "loads.csv").string());
-  const Table t = readCsv((dir / "truth.csv").string());
-  for (std::size_t r = 0; r < t.rows(); ++r) c.trueForce.emplace_back(t.at(r, "fx"), t.at(r, "fy"), t.at(r, "fz"));
-  return c;
 }
 
 int main(int argc, char** argv) {

@@ -12,14 +12,11 @@
 #include "grainlab/fusion/synthetic_case.h"
 #include "grainlab/xrd/crystal.h"
 #include "grainlab/xrd/stiffness.h"
+#include "bench_common.h"
 
 using namespace grainlab;
 using namespace grainlab::fusion;
-
-static double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
+using benchfusion::median;
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 4;  // usage: bench_fusion [n] [radiusSpread m] [strain]

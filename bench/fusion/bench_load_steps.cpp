@@ -22,33 +22,14 @@
 #include "grainlab/fusion/fusion_io.h"
 #include "grainlab/fusion/load_steps.h"
 #include "grainlab/fusion/synthetic_case.h"
+#include "bench_common.h"
 
 using namespace grainlab;
 using namespace grainlab::fusion;
+using benchfusion::median;
+using benchfusion::parseList;
+using benchfusion::loadState;
 namespace fs = std::filesystem;
-
-static double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
-
-static std::vector<double> parseList(const char* s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  std::string t;
-  while (std::getline(ss, t, ',')) out.push_back(std::atof(t.c_str()));
-  return out;
-}
-
-static SyntheticForceCase loadState(const fs::path& dir) {
-  SyntheticForceCase c;
-  c.grains = readForceGrainsCsv((dir / "grains.csv").string());
-  c.contacts = readContactsCsv((dir / "contacts.csv").string(), c.grains.size());
-  c.loads = readLoadsCsv((dir / "loads.csv").string());
-  const Table t = readCsv((dir / "truth.csv").string());
-  for (std::size_t r = 0; r < t.rows(); ++r) c.trueForce.emplace_back(t.at(r, "fx"), t.at(r, "fy"), t.at(r, "fz"));
-  return c;
-}
 
 struct Stats {
   std::vector<double> err, dir, ov;

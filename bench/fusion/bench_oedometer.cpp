@@ -14,14 +14,11 @@
 
 #include "grainlab/fusion/contact_forces.h"
 #include "grainlab/fusion/synthetic_case.h"
+#include "bench_common.h"
 
 using namespace grainlab;
 using namespace grainlab::fusion;
-
-static double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
+using benchfusion::median;
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);

@@ -1274,28 +1274,13 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       if (!failed && top > peak) { peak = top; peakDisp = eps * rig.H0; }
       if (!failed && peak > 0 && top < 0.5 * peak && !sim.bondBreaks().empty()) failed = true;
     }
-    if (smp.next < smp.targets.size() && !smp.path) {
+    if (smp.next < smp.targets.size()) {
+      // the window is centred on the row's strain in the direction of travel (a monotonic curve: always
+      // up); at a turning point of a non-monotonic path it is one-sided (the approach) and the row is
+      // emitted where the platen reverses
       const double target = smp.targets[smp.next];
-      if (eps >= target - smp.halfWidth) {
-        smp.sum[0] += eps;
-        smp.sum[1] += top;
-        smp.sum[2] += bot;
-        smp.sum[3] += lateralStress(sim, rig);
-        const double A = area(sim.scene(), rig);
-        smp.sum[4] += A;
-        smp.sum[5] += A * height(sim.scene(), rig);
-        ++smp.count;
-      }
-      if (eps >= target + smp.halfWidth) {
-        emitRow(target);
-        ++smp.next;
-      }
-    } else if (smp.next < smp.targets.size()) {
-      // non-monotonic path: the window is centred on the row's strain in the current direction; at a
-      // turning point it is one-sided (the approach) and the row is emitted where the platen reverses
-      const double target = smp.targets[smp.next];
-      const double d = smp.dir[smp.next];
-      const bool turn = smp.turn[smp.next] != 0;
+      const double d = smp.path ? smp.dir[smp.next] : 1.0;
+      const bool turn = smp.path && smp.turn[smp.next] != 0;
       if (d * eps >= d * target - smp.halfWidth) {
         smp.sum[0] += eps;
         smp.sum[1] += top;
@@ -1311,7 +1296,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
         ++smp.next;
         if (turn) setPlatenDirection(smp.dir[smp.next]);
         // rows done while unloading: scans not yet reached are taken on the way up to them
-        if (smp.next == smp.targets.size() && d < 0 && nextScan < scanTargets.size()) setPlatenDirection(1);
+        if (smp.path && smp.next == smp.targets.size() && d < 0 && nextScan < scanTargets.size()) setPlatenDirection(1);
       }
     }
     handleScans(eps, false);
