@@ -761,7 +761,8 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, const RunOpt
 SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spec, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   validateExperiment(e, e.folder.empty() ? "experiment" : e.folder);
-  (void)makeSampler(e.curves.col("axial_strain"), e.folder + ":" + e.curvesFile);  // a path the platen cannot follow: before any work
+  // sampling targets from load.csv (a path the platen cannot follow is an error before any work)
+  Sampler smp = makeSampler(e.curves.col("axial_strain"), e.folder + ":" + e.curvesFile);
   const bool membrane = e.test == TestKind::Triaxial && e.specimen.lateralBoundary == LateralBoundary::FlexibleMembrane;
   // seed ch. 9 (default): consolidate inside rigid servo walls, then install the membrane on the consolidated
   // specimen and take the walls out of the force loop; 0: membrane built before consolidation (session 3)
@@ -1079,28 +1080,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   const double rate = m.get("time.strain_rate") > 0 ? m.get("time.strain_rate") : e.axialStrainRate;
   res.appliedStrainRate = rate;
   const double vel = rate * rig.H0;
-  if (resumeLoading) {
-    // the platen velocities come with the restored walls
-  } else if (e.movingPlaten == MovingPlaten::Top) {
-    sim.scene().walls[rig.top].velocity = Vec3(0, 0, -vel);
-  } else {
-    sim.scene().walls[rig.top].velocity = Vec3(0, 0, -0.5 * vel);
-    sim.scene().walls[rig.bottom].velocity = Vec3(0, 0, 0.5 * vel);
-  }
-  const double topZ0 = sim.scene().walls[rig.top].point.z();
-  const double botZ0 = sim.scene().walls[rig.bottom].point.z();
-
-  // sampling targets
-  Sampler smp = makeSampler(e.curves.col("axial_strain"), e.folder + ":" + e.curvesFile);
-  std::vector<std::pair<double, std::string>> scanTargets;
-  for (const auto& s : e.scans) scanTargets.emplace_back(s.axialStrain, s.file);
-  double maxStrain = smp.targets.empty() ? 0 : *std::max_element(smp.targets.begin(), smp.targets.end());
-  for (const auto& s : scanTargets) maxStrain = std::max(maxStrain, s.first);
-  const double dStrain = rate * sim.timestep();
-  smp.halfWidth = 100 * dStrain;
-  for (std::size_t k = 1; k < smp.targets.size(); ++k)
-    smp.halfWidth = std::min(smp.halfWidth, 0.5 * std::abs(smp.targets[k] - smp.targets[k - 1]));
-  // platen direction on a non-monotonic path: +1 compresses at the loading rate, -1 lifts at the same speed
+  // platen direction: +1 compresses at the loading rate, -1 (unloading on a non-monotonic path) lifts at the same speed
   auto setPlatenDirection = [&](int d) {
     if (e.movingPlaten == MovingPlaten::Top) {
       sim.scene().walls[rig.top].velocity = Vec3(0, 0, -d * vel);
@@ -1109,6 +1089,19 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       sim.scene().walls[rig.bottom].velocity = Vec3(0, 0, 0.5 * d * vel);
     }
   };
+  if (!resumeLoading) setPlatenDirection(1);  // on resume the platen velocities come with the restored walls
+  const double topZ0 = sim.scene().walls[rig.top].point.z();
+  const double botZ0 = sim.scene().walls[rig.bottom].point.z();
+
+  // sampling windows
+  std::vector<std::pair<double, std::string>> scanTargets;
+  for (const auto& s : e.scans) scanTargets.emplace_back(s.axialStrain, s.file);
+  double maxStrain = smp.targets.empty() ? 0 : *std::max_element(smp.targets.begin(), smp.targets.end());
+  for (const auto& s : scanTargets) maxStrain = std::max(maxStrain, s.first);
+  const double dStrain = rate * sim.timestep();
+  smp.halfWidth = 100 * dStrain;
+  for (std::size_t k = 1; k < smp.targets.size(); ++k)
+    smp.halfWidth = std::min(smp.halfWidth, 0.5 * std::abs(smp.targets[k] - smp.targets[k - 1]));
 
   std::vector<std::string> cols = {"axial_strain", "axial_displacement", "top_force", "bottom_force", "axial_stress"};
   if (e.test != TestKind::SingleParticle) cols.push_back("lateral_stress");
