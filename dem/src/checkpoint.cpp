@@ -151,7 +151,13 @@ namespace {
 /// name ("particles/x"), values, count, shape (empty: 1-D)
 using ArraySink = std::function<void(const std::string&, const double*, std::size_t, const std::vector<std::size_t>&)>;
 
-static_assert(sizeof(ContactHistory) == 6 * sizeof(double), "ContactHistory is written as 6 doubles per pair");
+static_assert(sizeof(ContactHistory) == 3 * sizeof(double), "ContactHistory is written as 3 doubles per pair");
+
+/// Effect history slots (rolling_resistance's moment), written only when the simulation keeps them:
+/// (pairs, slots) beside "neighbors/history" (pairs, 3). Checkpoints written before session 6 hold
+/// "neighbors/history" as (pairs, 6) = fs[3], mr[3] and no slot datasets; both layouts are read.
+constexpr const char* kPairSlots = "neighbors/history_slots";
+constexpr const char* kWallSlots = "neighbors/wall_history_slots";
 
 /// Converts `n` values produced by f(k) into `tmp` and hands them to the sink (dataOnly false: names only).
 template <typename F>
@@ -172,8 +178,8 @@ void doubles(const ArraySink& sink, const std::string& name, const std::vector<d
   sink(name, a.data(), a.size(), shape);
 }
 void history(const ArraySink& sink, const std::string& name, const std::vector<ContactHistory>& h) {
-  // fs[3], mr[3] per pair: the same bytes as the (pairs, 6) dataset
-  sink(name, h.empty() ? nullptr : &h.front().fs[0], 6 * h.size(), {h.size(), 6});
+  // fs[3] per pair: the same bytes as the (pairs, 3) dataset
+  sink(name, h.empty() ? nullptr : &h.front().fs[0], 3 * h.size(), {h.size(), 3});
 }
 
 void visitScene(const Scene& sc, const ArraySink& sink) {
@@ -254,9 +260,12 @@ struct CheckpointAccess {
     ints(sink, tmp, "neighbors/row", N.mRow);
     ints(sink, tmp, "neighbors/partner", N.mJ);
     history(sink, "neighbors/history", N.mHist);
+    const std::size_t S = static_cast<std::size_t>(N.mSlots);
+    if (S > 0) doubles(sink, kPairSlots, N.mSlot, {N.mJ.size(), S});
     ints(sink, tmp, "neighbors/wall_row", N.mWallRow);
     ints(sink, tmp, "neighbors/wall_particle", N.mWallP);
     history(sink, "neighbors/wall_history", N.mWallHist);
+    if (S > 0) doubles(sink, kWallSlots, N.mWallSlot, {N.mWallP.size(), S});
     doubles(sink, "neighbors/x0", N.mX0);
     doubles(sink, "neighbors/y0", N.mY0);
     doubles(sink, "neighbors/z0", N.mZ0);
@@ -336,12 +345,47 @@ struct CheckpointAccess {
     auto ints = [&]<typename T>(std::vector<T>& dst, const std::string& name, std::size_t n, double lo, double hi) {
       toInts(dst, name, get(name, n), lo, hi);
     };
-    auto hist = [&](std::vector<ContactHistory>& dst, const std::string& name) {
-      // (pairs, 6) doubles are the bytes of the ContactHistory array: read in place
+    // effect history slots of this simulation, and where rolling_resistance's 3 are (old layout's mr)
+    const std::size_t S = static_cast<std::size_t>(sim.mNeighbors.historySlots());
+    std::ptrdiff_t rollAt = -1;
+    {
+      std::size_t off = 0;
+      for (const Effect* e : sim.mContactEffects) {
+        if (std::string(e->name()) == "rolling_resistance") rollAt = static_cast<std::ptrdiff_t>(off);
+        off += static_cast<std::size_t>(e->historySlots());
+      }
+    }
+    // count entries (pairs or wall candidates): "name" is (count, 3) doubles = the bytes of the
+    // ContactHistory array (read in place), the slots (count, S) from slotName; or, written before
+    // session 6, (count, 6) = fs[3], mr[3] (mr goes to rolling_resistance's slots, if it is on)
+    auto hist = [&](std::vector<ContactHistory>& dst, std::vector<double>& slots, const std::string& name,
+                    const std::string& slotName, std::size_t count) {
       const std::size_t nv = direct.size(name);
-      if (nv % 6) throwFormat(file, "/" + name, fmt::format("{} values", nv), "not a multiple of 6");
-      dst.resize(nv / 6);
-      if (nv) direct.into(name, &dst.front().fs[0], nv);
+      if (nv == 3 * count) {
+        dst.resize(count);
+        if (nv) direct.into(name, &dst.front().fs[0], nv);
+        if (S > 0) {
+          slots = read(slotName);
+          if (slots.size() != count * S)
+            throwFormat(file, "/" + slotName, fmt::format("{} values", slots.size()),
+                        "effect history slots missing or of the wrong size", fmt::format("{} values", count * S));
+        } else {
+          slots.clear();
+        }
+      } else if (nv == 6 * count) {
+        std::vector<double> v(nv);
+        direct.into(name, v.data(), nv);
+        dst.resize(count);
+        slots.assign(count * S, 0.0);
+        for (std::size_t k = 0; k < count; ++k) {
+          for (int c = 0; c < 3; ++c) dst[k].fs[c] = v[6 * k + c];
+          if (rollAt >= 0)
+            for (std::size_t c = 0; c < 3; ++c) slots[k * S + static_cast<std::size_t>(rollAt) + c] = v[6 * k + 3 + c];
+        }
+      } else {
+        throwFormat(file, "/" + name, fmt::format("{} values", nv), "history does not match the list",
+                    fmt::format("{} or {} values ({} entries x 3, or x 6 before session 6)", 3 * count, 6 * count, count));
+      }
     };
 
     Scene& sc = sim.mScene;
@@ -409,7 +453,7 @@ struct CheckpointAccess {
       toInts(N.mRow, "neighbors/row", row, 0, static_cast<double>(partner.size()));
       toInts(N.mJ, "neighbors/partner", partner, 0, pmax);
     }
-    hist(N.mHist, "neighbors/history");
+    hist(N.mHist, N.mSlot, "neighbors/history", kPairSlots, N.mJ.size());
     if (N.mHist.size() != N.mJ.size() || (!N.mRow.empty() && N.mRow.back() != static_cast<std::int64_t>(N.mJ.size())))
       throwFormat(file, "/neighbors", fmt::format("{} pairs", N.mJ.size()), "inconsistent pair list / history");
     {
@@ -418,7 +462,7 @@ struct CheckpointAccess {
       toInts(N.mWallRow, "neighbors/wall_row", wrow, 0, static_cast<double>(wp.size()));
       toInts(N.mWallP, "neighbors/wall_particle", wp, 0, pmax);
     }
-    hist(N.mWallHist, "neighbors/wall_history");
+    hist(N.mWallHist, N.mWallSlot, "neighbors/wall_history", kWallSlots, N.mWallP.size());
     if (N.mWallHist.size() != N.mWallP.size() || (!N.mWallRow.empty() && N.mWallRow.size() != nw + 1))
       throwFormat(file, "/neighbors", fmt::format("{} wall candidates", N.mWallP.size()), "inconsistent wall lists");
     N.mX0 = read("neighbors/x0");
@@ -674,10 +718,13 @@ std::map<std::string, StateBlock> restoreCheckpoint(const std::string& path, Sim
   if (!sim.initialized()) sim.initialize();
   // every dataset the writer produces must be there (names from this simulation); then they are read and
   // applied one at a time
+  // optional: wall_active (session 5); the effect slots (session 6; a (pairs, 6) history holds them instead,
+  // apply() checks that one of the two is there)
+  auto optional = [](const std::string& name) { return name == kOptionalWallActive || name == kPairSlots || name == kWallSlots; };
   for (const auto& name : CheckpointAccess::names(sim))
-    if (!f.exists("/" + name) && name != kOptionalWallActive) throwFormat(path, "/" + name, {}, "missing dataset in checkpoint");
-  CheckpointAccess::apply([&f](const std::string& name) {
-                            if (name == kOptionalWallActive && !f.exists("/" + name)) return std::vector<double>{};
+    if (!f.exists("/" + name) && !optional(name)) throwFormat(path, "/" + name, {}, "missing dataset in checkpoint");
+  CheckpointAccess::apply([&f, &optional](const std::string& name) {
+                            if (optional(name) && !f.exists("/" + name)) return std::vector<double>{};
                             return f.readArray("/" + name);
                           },
                           ArrayDirect{[&f](const std::string& name) { return f.arraySize("/" + name); },

@@ -30,11 +30,11 @@ ParamSet RollingResistanceEffect::declare() {
 }
 RollingResistanceEffect::RollingResistanceEffect(const ParamSet& p) : mParams(p), mMu(p["mu_roll"]), mK(p["k_roll"]) {}
 
-void RollingResistanceEffect::onContact(const ContactInput& in, ContactHistory& h, ContactOutput& out) const {
+void RollingResistanceEffect::onContact(const ContactInput& in, ContactHistory& /*h*/, double* mr, ContactOutput& out) const {
   const double reff = in.ra > 0 ? in.ra * in.rb / (in.ra + in.rb) : in.rb;
   const Vec3& n = in.normal;
   // keep the stored moment perpendicular to n (rotate with the contact frame)
-  Vec3 m(h.mr[0], h.mr[1], h.mr[2]);
+  Vec3 m(mr[0], mr[1], mr[2]);
   const double mag = m.norm();
   m -= m.dot(n) * n;
   if (mag > 0 && m.norm() > 0) m *= mag / m.norm();
@@ -44,7 +44,7 @@ void RollingResistanceEffect::onContact(const ContactInput& in, ContactHistory& 
   const double limit = mMu * out.fnElastic * reff;
   const double mm = m.norm();
   if (mm > limit) m *= mm > 0 ? limit / mm : 0.0;
-  h.mr[0] = m.x(); h.mr[1] = m.y(); h.mr[2] = m.z();
+  mr[0] = m.x(); mr[1] = m.y(); mr[2] = m.z();
   out.moment += m;
 }
 

@@ -23,30 +23,57 @@ bool NeighborList::needsRebuild(const Particles& p, const std::vector<Wall>& wal
   return false;
 }
 
+void NeighborList::setHistorySlots(int slots) {
+  if (slots < 0) slots = 0;
+  if (slots == mSlots) return;
+  mSlots = slots;
+  const std::size_t S = static_cast<std::size_t>(slots);
+  std::vector<double>().swap(mSlot);
+  std::vector<double>().swap(mWallSlot);
+  std::vector<double>().swap(mWallSlotOld);
+  std::vector<double>().swap(mPendS);
+  std::vector<double>().swap(mRowSlot);
+  if (S > 0) {
+    mSlot.reserve(mJ.capacity() * S);
+    mSlot.assign(mJ.size() * S, 0.0);
+    mWallSlot.assign(mWallP.size() * S, 0.0);
+  }
+}
+
 void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, double skin, int /*threads*/) {
   mSkin = skin;
   const std::size_t n = p.size();
+  // effect history slots travel with each entry (S doubles; S = 0: no slot arrays, every slot loop empty)
+  const std::size_t S = static_cast<std::size_t>(mSlots);
   // The new pair list is merged with the old one IN PLACE (no second copy of the list and its
   // histories): row i's new entries are written at the write position w, which never passes the start
   // of the old row i+1 (not read yet); entries that do not fit yet wait in a small FIFO (mPendJ/mPendH)
   // until the old rows ahead have been read. The FIFO holds at most the largest growth of a prefix of
   // the list, a few % of it.
   const bool haveOld = mBuilds > 0 && mRow.size() == n + 1 && !mRow.empty() &&
-                       mRow.back() == static_cast<std::int64_t>(mJ.size()) && mHist.size() == mJ.size();
+                       mRow.back() == static_cast<std::int64_t>(mJ.size()) && mHist.size() == mJ.size() &&
+                       mSlot.size() == mJ.size() * S;
   const std::size_t oldTotal = haveOld ? mJ.size() : 0;
   if (!haveOld) {
     mRow.assign(n + 1, 0);
     mJ.clear();
     mHist.clear();
+    mSlot.clear();
   }
   mPendJ.clear();
   mPendH.clear();
+  mPendS.clear();
   mFifoPeak = 0;
   std::size_t pendHead = 0;
   std::size_t w = 0;  // entries of the new list committed to mJ/mHist so far
-  auto put = [&](std::size_t pos, std::int32_t j, const ContactHistory& h) {
-    if (pos < mJ.size()) { mJ[pos] = j; mHist[pos] = h; }
-    else { mJ.push_back(j); mHist.push_back(h); }
+  auto put = [&](std::size_t pos, std::int32_t j, const ContactHistory& h, const double* sl) {
+    if (pos < mJ.size()) {
+      mJ[pos] = j; mHist[pos] = h;
+      for (std::size_t q = 0; q < S; ++q) mSlot[pos * S + q] = sl[q];
+    } else {
+      mJ.push_back(j); mHist.push_back(h);
+      for (std::size_t q = 0; q < S; ++q) mSlot.push_back(sl[q]);
+    }
   };
   if (n > 0) {
     double rmax = 0;
@@ -130,8 +157,10 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
       if (mJ.capacity() < total || mJ.capacity() > 4 * total + 4096) {
         std::vector<std::int32_t>().swap(mJ);
         std::vector<ContactHistory>().swap(mHist);
+        std::vector<double>().swap(mSlot);
         mJ.reserve(2 * total + 1024);
         mHist.reserve(2 * total + 1024);
+        mSlot.reserve((2 * total + 1024) * S);
       }
     }
     std::int64_t oldBeg = 0;  // old row i starts here (read before mRow[i] was overwritten)
@@ -140,11 +169,15 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
       const std::int64_t oldEnd = haveOld ? mRow[i + 1] : 0;
       // histories of pairs present before (old row i is intact: w <= oldBeg)
       mRowHist.resize(row.size());
+      mRowSlot.assign(row.size() * S, 0.0);
       if (haveOld) {
         std::int64_t o = oldBeg;
         for (std::size_t k = 0; k < row.size(); ++k) {
           while (o < oldEnd && mJ[o] < row[k]) ++o;
-          mRowHist[k] = (o < oldEnd && mJ[o] == row[k]) ? mHist[o] : ContactHistory{};
+          const bool kept = o < oldEnd && mJ[o] == row[k];
+          mRowHist[k] = kept ? mHist[o] : ContactHistory{};
+          if (kept)
+            for (std::size_t q = 0; q < S; ++q) mRowSlot[k * S + q] = mSlot[static_cast<std::size_t>(o) * S + q];
         }
       } else {
         for (auto& h : mRowHist) h = ContactHistory{};
@@ -152,20 +185,25 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
       // positions below `limit` are free (the old rows up to i have been read)
       const std::size_t limit = haveOld ? static_cast<std::size_t>(oldEnd) : static_cast<std::size_t>(-1);
       if (pendHead == mPendJ.size() && w + row.size() <= limit) {
-        for (std::size_t k = 0; k < row.size(); ++k) put(w++, row[k], mRowHist[k]);
+        for (std::size_t k = 0; k < row.size(); ++k) put(w++, row[k], mRowHist[k], mRowSlot.data() + k * S);
       } else {
         mPendJ.insert(mPendJ.end(), row.begin(), row.end());
         mPendH.insert(mPendH.end(), mRowHist.begin(), mRowHist.end());
+        mPendS.insert(mPendS.end(), mRowSlot.begin(), mRowSlot.end());
         mFifoPeak = std::max(mFifoPeak, mPendJ.size());
-        while (pendHead < mPendJ.size() && w < limit) { put(w, mPendJ[pendHead], mPendH[pendHead]); ++w; ++pendHead; }
+        while (pendHead < mPendJ.size() && w < limit) {
+          put(w, mPendJ[pendHead], mPendH[pendHead], mPendS.data() + pendHead * S);
+          ++w; ++pendHead;
+        }
         if (pendHead == mPendJ.size()) {
-          mPendJ.clear(); mPendH.clear(); pendHead = 0;
+          mPendJ.clear(); mPendH.clear(); mPendS.clear(); pendHead = 0;
         } else if (pendHead >= 1024 && 2 * pendHead >= mPendJ.size()) {
           // drop the entries already written: while the list keeps growing the FIFO never empties, and
           // without this it would keep every entry that passed through it (up to a whole copy of the list
           // behind the first growth, the transient peak of long runs; amortised O(1) per entry)
           mPendJ.erase(mPendJ.begin(), mPendJ.begin() + static_cast<std::ptrdiff_t>(pendHead));
           mPendH.erase(mPendH.begin(), mPendH.begin() + static_cast<std::ptrdiff_t>(pendHead));
+          mPendS.erase(mPendS.begin(), mPendS.begin() + static_cast<std::ptrdiff_t>(pendHead * S));
           pendHead = 0;
         }
       }
@@ -178,26 +216,34 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
     if (total > mJ.capacity()) {
       mJ.reserve(2 * total);
       mHist.reserve(2 * total);
+      mSlot.reserve(2 * total * S);
     }
-    while (pendHead < mPendJ.size()) { put(w, mPendJ[pendHead], mPendH[pendHead]); ++w; ++pendHead; }
+    while (pendHead < mPendJ.size()) {
+      put(w, mPendJ[pendHead], mPendH[pendHead], mPendS.data() + pendHead * S);
+      ++w; ++pendHead;
+    }
     mJ.resize(w);
     mHist.resize(w);
+    mSlot.resize(w * S);
     (void)oldTotal;
     mPendJ.clear();
     mPendH.clear();
+    mPendS.clear();
     if (mPendJ.capacity() > 4096 + w / 8) {  // a one-off large growth: give the FIFO back
       std::vector<std::int32_t>().swap(mPendJ);
       std::vector<ContactHistory>().swap(mPendH);
+      std::vector<double>().swap(mPendS);
     }
   } else {
     mJ.clear();
     mHist.clear();
+    mSlot.clear();
   }
   // walls
-  mWallRow.swap(mWallRowOld); mWallP.swap(mWallPOld); mWallHist.swap(mWallHistOld);
-  const bool haveOldW = mBuilds > 0 && mWallRowOld.size() == walls.size() + 1;
+  mWallRow.swap(mWallRowOld); mWallP.swap(mWallPOld); mWallHist.swap(mWallHistOld); mWallSlot.swap(mWallSlotOld);
+  const bool haveOldW = mBuilds > 0 && mWallRowOld.size() == walls.size() + 1 && mWallSlotOld.size() == mWallPOld.size() * S;
   mWallRow.assign(walls.size() + 1, 0);
-  mWallP.clear(); mWallHist.clear();
+  mWallP.clear(); mWallHist.clear(); mWallSlot.clear();
   for (std::size_t w = 0; w < walls.size(); ++w) {
     std::int64_t o = haveOldW ? mWallRowOld[w] : 0, oe = haveOldW ? mWallRowOld[w + 1] : 0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -206,8 +252,10 @@ void NeighborList::build(const Particles& p, const std::vector<Wall>& walls, dou
       mWallP.push_back(static_cast<std::int32_t>(k));
       ContactHistory h{};
       while (o < oe && mWallPOld[o] < static_cast<std::int32_t>(k)) ++o;
-      if (o < oe && mWallPOld[o] == static_cast<std::int32_t>(k)) h = mWallHistOld[o];
+      const bool kept = o < oe && mWallPOld[o] == static_cast<std::int32_t>(k);
+      if (kept) h = mWallHistOld[o];
       mWallHist.push_back(h);
+      for (std::size_t q = 0; q < S; ++q) mWallSlot.push_back(kept ? mWallSlotOld[static_cast<std::size_t>(o) * S + q] : 0.0);
     }
     mWallRow[w + 1] = static_cast<std::int64_t>(mWallP.size());
   }

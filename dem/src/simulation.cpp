@@ -339,6 +339,12 @@ void Simulation::initialize() {
   mWallForces.assign(mScene.walls.size(), WallForce{});
   evenSplit(mPartSplit, static_cast<std::int64_t>(n), T);
   evenSplit(mBondSplit, static_cast<std::int64_t>(mScene.bonds.size()), T);
+  {
+    // effect history slots (rolling_resistance's moment): a slot array only when an effect needs one
+    int slots = 0;
+    for (const Effect* e : mContactEffects) slots += e->historySlots();
+    mNeighbors.setHistorySlots(slots);
+  }
   mNeighbors.build(P, mScene.walls, mOptions.skin, T);
   mInitialized = true;
   // forces at t = 0 (for contact counts in the time step estimate); state is not advanced
@@ -351,11 +357,18 @@ void Simulation::initialize() {
       const ContactHistory z{};
       return std::all_of(h.begin(), h.end(), [&](const ContactHistory& x) { return std::memcmp(&x, &z, sizeof z) == 0; });
     };
-    const bool fresh = allZero(mNeighbors.history()) && allZero(mNeighbors.wallHistory());
+    auto slotsZero = [](const std::vector<double>& v) {
+      return std::all_of(v.begin(), v.end(), [](double x) { return x == 0.0 && !std::signbit(x); });
+    };
+    const bool fresh = allZero(mNeighbors.history()) && allZero(mNeighbors.wallHistory()) &&
+                       slotsZero(mNeighbors.slots()) && slotsZero(mNeighbors.wallSlots());
     std::vector<ContactHistory> hist, whist;
+    std::vector<double> slot, wslot;
     if (!fresh) {
       hist = mNeighbors.history();
       whist = mNeighbors.wallHistory();
+      slot = mNeighbors.slots();
+      wslot = mNeighbors.wallSlots();
     }
     const double keep = mDt;
     mDt = 0;
@@ -365,9 +378,13 @@ void Simulation::initialize() {
     if (fresh) {
       std::fill(mNeighbors.history().begin(), mNeighbors.history().end(), ContactHistory{});
       std::fill(mNeighbors.wallHistory().begin(), mNeighbors.wallHistory().end(), ContactHistory{});
+      std::fill(mNeighbors.slots().begin(), mNeighbors.slots().end(), 0.0);
+      std::fill(mNeighbors.wallSlots().begin(), mNeighbors.wallSlots().end(), 0.0);
     } else {
       mNeighbors.history() = std::move(hist);
       mNeighbors.wallHistory() = std::move(whist);
+      mNeighbors.slots() = std::move(slot);
+      mNeighbors.wallSlots() = std::move(wslot);
     }
     stageEffects();
     stageExternal();
@@ -570,6 +587,10 @@ void Simulation::stageContactForces() {
   const auto& wrow = mNeighbors.wallStart();
   const std::int32_t* WP = mNeighbors.wallParticle().data();
   ContactHistory* WH = mNeighbors.wallHistory().data();
+  // effect history slots: S doubles per entry (S = 0 and null arrays when no enabled effect keeps any)
+  const std::size_t S = static_cast<std::size_t>(mNeighbors.historySlots());
+  double* SL = S ? mNeighbors.slots().data() : nullptr;
+  double* WSL = S ? mNeighbors.wallSlots().data() : nullptr;
   const std::int64_t nw = wrow.empty() ? 0 : wrow.back();
   // balanced split of rows by pair count
   mPairSplit.resize(T + 1);
@@ -623,6 +644,7 @@ void Simulation::stageContactForces() {
         const double d2 = dx * dx + dy * dy + dz * dz;
         if (d2 >= rs * rs) {
           H[k] = ContactHistory{};
+          for (std::size_t q = 0; q < S; ++q) SL[static_cast<std::size_t>(k) * S + q] = 0.0;
           continue;
         }
         ++pc;
@@ -647,7 +669,13 @@ void Simulation::stageContactForces() {
         out.moment.setZero();
         if (lin) lin->computeInline(in, H[k], out);  // no virtual call for the linear law
         else law.compute(in, H[k], out);
-        for (std::size_t e = 0; e < nEff; ++e) eff[e]->onContact(in, H[k], out);
+        {
+          double* sl = S ? SL + static_cast<std::size_t>(k) * S : nullptr;
+          for (std::size_t e = 0; e < nEff; ++e) {
+            eff[e]->onContact(in, H[k], sl, out);
+            if (sl) sl += eff[e]->historySlots();
+          }
+        }
         const Vec3& F = out.force;
         // torque on j: (aj n) × F + M ; on i: (ai n) × (−F) − M
         const Vec3 nxF = nrm.cross(F);
@@ -674,6 +702,7 @@ void Simulation::stageContactForces() {
       const std::int64_t b0 = std::max(e0, wrow[w]), b1 = std::min(e1, wrow[w + 1]);
       if (!wallActive(static_cast<Index>(w))) {  // setWallActive(w, false): no contacts, histories cleared
         for (std::int64_t k = b0; k < b1; ++k) WH[k] = ContactHistory{};
+        for (std::size_t q = static_cast<std::size_t>(b0) * S; q < static_cast<std::size_t>(std::max(b0, b1)) * S; ++q) WSL[q] = 0.0;
         continue;
       }
       for (std::int64_t k = b0; k < b1; ++k) {
@@ -682,6 +711,7 @@ void Simulation::stageContactForces() {
         double ov; Vec3 nrm, cp;
         if (!wall.distance(c, R[i], 0.0, ov, nrm, cp) || ov <= 0) {
           WH[k] = ContactHistory{};
+          for (std::size_t q = 0; q < S; ++q) WSL[static_cast<std::size_t>(k) * S + q] = 0.0;
           continue;
         }
         ++wc;
@@ -700,7 +730,13 @@ void Simulation::stageContactForces() {
         out.moment.setZero();
         if (lin) lin->computeInline(in, WH[k], out);
         else law.compute(in, WH[k], out);
-        for (std::size_t e = 0; e < nEff; ++e) eff[e]->onContact(in, WH[k], out);
+        {
+          double* sl = S ? WSL + static_cast<std::size_t>(k) * S : nullptr;
+          for (std::size_t e = 0; e < nEff; ++e) {
+            eff[e]->onContact(in, WH[k], sl, out);
+            if (sl) sl += eff[e]->historySlots();
+          }
+        }
         const Vec3& F = out.force;
         const Vec3 tq = arm.cross(F) + out.moment;
         fx[i] += F.x(); fy[i] += F.y(); fz[i] += F.z();

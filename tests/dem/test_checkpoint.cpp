@@ -48,7 +48,7 @@ class ImpulseStage final : public Stage {
 /// 64 spheres in a box (random radii and velocities, seeded), pairs bonded along x (parallel bonds, every
 /// third one a contact bond, weak enough to break), a servo lid pushing down, gravity, rolling resistance,
 /// and a custom stage with state.
-std::unique_ptr<Simulation> makeBondedBox(bool hertz, int threads) {
+std::unique_ptr<Simulation> makeBondedBox(bool hertz, int threads, bool rolling = true) {
   Scene s;
   const double r = 1e-3, pitch = 2.02e-3, L = 4 * pitch;
   std::mt19937_64 rng(11);
@@ -102,7 +102,7 @@ std::unique_ptr<Simulation> makeBondedBox(bool hertz, int threads) {
   ParamSet p = Registry::instance().defaults(PluginKind::Effect, "rolling_resistance");
   p.set("mu_roll", 0.05);
   p.set("k_roll", 0.5);
-  sim->addEffect(Registry::instance().makeEffect("rolling_resistance", p));
+  if (rolling) sim->addEffect(Registry::instance().makeEffect("rolling_resistance", p));
   sim->insertStage("integrate", std::make_unique<ImpulseStage>());
   return sim;
 }
@@ -167,6 +167,138 @@ void saveRestoreRun(bool hertz, int threads) {
 TEST(Checkpoint, LinearBondsServoBitwiseAfterRestore) { saveRestoreRun(false, 1); }
 TEST(Checkpoint, HertzBondsServoBitwiseAfterRestore) { saveRestoreRun(true, 1); }
 TEST(Checkpoint, TwoThreadsBitwiseAfterRestore) { saveRestoreRun(true, 2); }
+
+namespace {
+/// Rewrites checkpoint `from` into `to` in the layout written before session 6: "neighbors/history" and
+/// "neighbors/wall_history" as (entries, 6) = fs[3], mr[3] (mr from the effect slots, zero without them),
+/// no slot datasets; every other dataset and the root attributes copied as they are.
+void writeOldLayout(const std::string& from, const std::string& to) {
+  io::H5File in(from, io::H5File::Mode::Read);
+  io::H5File out(to, io::H5File::Mode::Create);
+  out.setCompression(0);
+  for (const char* a : {"format", "contact_law", "bond_law", "wall_names"}) out.setAttribute("/", a, in.stringAttribute("/", a));
+  for (const char* a : {"step", "time", "timestep", "threads", "particles", "bonds", "walls"})
+    out.setAttribute("/", a, in.numberAttribute("/", a));
+  auto merged = [&](const std::string& hist, const std::string& slots) {
+    std::vector<std::size_t> shape;
+    const std::vector<double> fs = in.readArray(hist, &shape);
+    const std::size_t n = fs.size() / 3;
+    std::vector<double> mr(3 * n, 0.0);
+    if (in.exists(slots)) mr = in.readArray(slots);
+    EXPECT_EQ(mr.size(), 3 * n);
+    std::vector<double> v(6 * n);
+    for (std::size_t k = 0; k < n; ++k)
+      for (int c = 0; c < 3; ++c) { v[6 * k + c] = fs[3 * k + c]; v[6 * k + 3 + c] = mr[3 * k + c]; }
+    out.writeArray(hist, v.data(), v.size(), {n, 6});
+  };
+  for (const auto& g : in.list("/")) {
+    if (g == "inputs" || g == "blocks") continue;
+    for (const auto& d : in.list("/" + g)) {
+      const std::string name = "/" + g + "/" + d;
+      if (name == "/neighbors/history") merged(name, "/neighbors/history_slots");
+      else if (name == "/neighbors/wall_history") merged(name, "/neighbors/wall_history_slots");
+      else if (name == "/neighbors/history_slots" || name == "/neighbors/wall_history_slots") continue;
+      else {
+        std::vector<std::size_t> shape;
+        const std::vector<double> v = in.readArray(name, &shape);
+        out.writeArray(name, v.data(), v.size(), shape);
+      }
+    }
+  }
+  out.commit();
+}
+}  // namespace
+
+TEST(Checkpoint, RollingMomentsSurviveRebuildsAndResumeBitwise) {
+  // rolling resistance on: the effect's history slots are written ((pairs, 3) beside the (pairs, 3)
+  // shear history), restored, and carried through the rebuilds after the restore; the resumed run ends
+  // bitwise where a run without a checkpoint ends
+  const fs::path dir = tempDir("rolling");
+  const std::string file = (dir / "checkpoint.h5").string();
+  auto ref = makeBondedBox(false, 1);
+  ref->run(1400);
+  auto a = makeBondedBox(false, 1);
+  a->run(700);
+  ASSERT_EQ(a->neighbors().historySlots(), 3);
+  {
+    double mk = 0;
+    for (double m : a->neighbors().slots()) mk = std::max(mk, std::abs(m));
+    ASSERT_GT(mk, 0.0) << "no rolling moment at the checkpoint";
+  }
+  writeCheckpoint(file, *a, {});
+  {
+    io::H5File f(file, io::H5File::Mode::Read);
+    std::vector<std::size_t> shape;
+    f.readArray("/neighbors/history", &shape);
+    EXPECT_EQ(shape, (std::vector<std::size_t>{a->neighbors().pairCount(), 3}));
+    f.readArray("/neighbors/history_slots", &shape);
+    EXPECT_EQ(shape, (std::vector<std::size_t>{a->neighbors().pairCount(), 3}));
+  }
+  const std::size_t buildsAtK = a->neighbors().builds();
+  a.reset();
+  auto b = makeBondedBox(false, 1);
+  restoreCheckpoint(file, *b);
+  b->run(700);
+  EXPECT_EQ(compareState(*ref, *b), "") << "resumed run with rolling resistance differs from the uninterrupted one";
+  EXPECT_GT(b->neighbors().builds(), buildsAtK + 1) << "no neighbour rebuild after the restore";
+  double mmax = 0;
+  for (double m : b->neighbors().slots()) mmax = std::max(mmax, std::abs(m));
+  EXPECT_GT(mmax, 0.0) << "no rolling moment carried";
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoint, ReadsTheOldSixColumnHistoryLayout) {
+  // a checkpoint in the layout written before session 6 ((entries, 6) histories, no slot datasets),
+  // written here by hand through the same HDF5 helpers, restores the same state, with and without
+  // rolling resistance (its moment comes from columns 3..5)
+  for (bool rolling : {true, false}) {
+    const fs::path dir = tempDir(rolling ? "old6r" : "old6");
+    const std::string file = (dir / "checkpoint.h5").string(), old = (dir / "old.h5").string();
+    auto a = makeBondedBox(false, 1, rolling);
+    a->run(1000);  // rolling moments at pairs and walls by then
+    writeCheckpoint(file, *a, {});
+    writeOldLayout(file, old);
+    {
+      io::H5File f(old, io::H5File::Mode::Read);
+      std::vector<std::size_t> shape;
+      f.readArray("/neighbors/history", &shape);
+      EXPECT_EQ(shape, (std::vector<std::size_t>{a->neighbors().pairCount(), 6}));
+      EXPECT_FALSE(f.exists("/neighbors/history_slots"));
+    }
+    auto b = makeBondedBox(false, 1, rolling);
+    restoreCheckpoint(old, *b);
+    EXPECT_EQ(compareState(*a, *b), "") << "old layout restored a different state (rolling " << rolling << ")";
+    if (rolling) {
+      double mmax = 0;
+      for (double m : b->neighbors().slots()) mmax = std::max(mmax, std::abs(m));
+      EXPECT_GT(mmax, 0.0);
+    } else {
+      EXPECT_TRUE(b->neighbors().slots().empty());
+    }
+    a->run(300);
+    b->run(300);
+    EXPECT_EQ(compareState(*a, *b), "") << "continued runs diverged (rolling " << rolling << ")";
+    fs::remove_all(dir);
+  }
+  // a history that fits neither layout is a Format error naming the dataset
+  {
+    const fs::path dir = tempDir("old6bad");
+    const std::string file = (dir / "checkpoint.h5").string();
+    auto a = makeBondedBox(false, 1, false);
+    a->run(50);
+    writeCheckpoint(file, *a, {});
+    // new layout but rolling resistance on in the restoring run: its slots are missing
+    auto b = makeBondedBox(false, 1, true);
+    try {
+      restoreCheckpoint(file, *b);
+      ADD_FAILURE() << "missing effect slots accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::Format);
+      EXPECT_NE(e.field().find("history_slots"), std::string::npos) << e.field();
+    }
+    fs::remove_all(dir);
+  }
+}
 
 TEST(Checkpoint, ComparisonDetectsOneUlp) {
   // the bitwise check can fail: one ulp in one velocity makes the trajectories differ

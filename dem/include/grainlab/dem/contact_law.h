@@ -17,10 +17,12 @@ namespace grainlab::dem {
 
 struct Wall;
 
-/// Per-contact persistent state (carried across steps and neighbour-list rebuilds).
+/// Per-contact persistent state of the contact law (carried across steps and neighbour-list rebuilds):
+/// 24 bytes per pair. Effects that keep their own per-contact state (rolling_resistance's moment) declare
+/// history slots (Effect::historySlots); the engine then keeps a separate slot array beside this one,
+/// which does not exist (zero bytes) when no enabled effect needs it (docs/performance.md, "memory").
 struct ContactHistory {
   double fs[3] = {0, 0, 0};  ///< shear force on b (N), incremental, rotated with the contact frame
-  double mr[3] = {0, 0, 0};  ///< rolling moment on b (N m) (rolling_resistance)
 };
 
 /// Geometry and kinematics of one contact.

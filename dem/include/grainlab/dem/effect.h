@@ -26,9 +26,19 @@ class Effect {
   /// Once, at Simulation::initialize, after the scene is complete.
   virtual void setup(Simulation& /*sim*/) {}
   virtual bool wantsContacts() const { return false; }
+  /// Doubles of per-contact state this effect keeps across steps and neighbour rebuilds (0: none).
+  /// The engine keeps a slot array (pairs × the enabled contact effects' total) only when some enabled
+  /// contact effect declares slots; they start at zero for a new contact and are cleared when it opens.
+  virtual int historySlots() const { return 0; }
   /// Per contact, after the contact law (particle pairs and wall contacts). May read/modify the
-  /// output and the history's effect slots (ContactHistory::mr). Must be thread-safe (const).
+  /// output. Must be thread-safe (const). Effects without history slots override this one.
   virtual void onContact(const ContactInput& /*in*/, ContactHistory& /*h*/, ContactOutput& /*out*/) const {}
+  /// As above, with `slots` = this contact's historySlots() doubles (nullptr when no enabled contact
+  /// effect keeps slots; an effect that declares 0 must not use it). The engine calls this one; by
+  /// default it forwards to the three-argument form.
+  virtual void onContact(const ContactInput& in, ContactHistory& h, double* /*slots*/, ContactOutput& out) const {
+    onContact(in, h, out);
+  }
   /// Per step, in the "effects" stage: add body forces to sim.scene().particles.f*.
   virtual void applyForces(Simulation& /*sim*/) {}
 
@@ -62,7 +72,7 @@ class PlatenFrictionEffect final : public Effect {
 
 /// rolling_resistance: elastic–plastic rolling moment. Increment ΔM = −k_r (ω_rel,⊥n) dt with
 /// k_r = k_roll · ks · R_eff², R_eff = RaRb/(Ra+Rb) (R against a wall); |M| ≤ mu_roll Fn R_eff.
-/// The rolling moment is kept perpendicular to the normal and stored in ContactHistory::mr.
+/// The rolling moment is kept perpendicular to the normal and stored in its 3 history slots.
 class RollingResistanceEffect final : public Effect {
  public:
   explicit RollingResistanceEffect(const ParamSet& p);
@@ -70,7 +80,9 @@ class RollingResistanceEffect final : public Effect {
   const char* name() const override { return "rolling_resistance"; }
   const ParamSet& params() const override { return mParams; }
   bool wantsContacts() const override { return true; }
-  void onContact(const ContactInput& in, ContactHistory& h, ContactOutput& out) const override;
+  int historySlots() const override { return 3; }
+  using Effect::onContact;
+  void onContact(const ContactInput& in, ContactHistory& h, double* slots, ContactOutput& out) const override;
  private:
   ParamSet mParams;
   double mMu, mK;
@@ -86,6 +98,7 @@ class ViscousDampingEffect final : public Effect {
   const char* name() const override { return "viscous_damping"; }
   const ParamSet& params() const override { return mParams; }
   bool wantsContacts() const override { return true; }
+  using Effect::onContact;
   void onContact(const ContactInput& in, ContactHistory& h, ContactOutput& out) const override;
  private:
   ParamSet mParams;

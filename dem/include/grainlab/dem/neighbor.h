@@ -39,8 +39,27 @@ class NeighborList {
   const std::vector<std::int32_t>& wallParticle() const { return mWallP; }
   std::vector<ContactHistory>& wallHistory() { return mWallHist; }
   const std::vector<ContactHistory>& wallHistory() const { return mWallHist; }
+  /// Effect history slots per pair / wall candidate (Effect::historySlots of the enabled contact
+  /// effects, summed; 0: no slot arrays at all). Changing it zeroes the slots of the current lists.
+  void setHistorySlots(int slots);
+  int historySlots() const { return mSlots; }
+  /// Slot array: historySlots() doubles per pair, pair k at [k * historySlots(), ...); carried through
+  /// rebuilds like history(). Empty when historySlots() is 0.
+  std::vector<double>& slots() { return mSlot; }
+  const std::vector<double>& slots() const { return mSlot; }
+  std::vector<double>& wallSlots() { return mWallSlot; }
+  const std::vector<double>& wallSlots() const { return mWallSlot; }
+  /// Bytes the pair list keeps per pair (partner index + law history + effect slots; the row offsets
+  /// and the rebuild scratch are per particle or transient).
+  std::size_t bytesPerPair() const {
+    return sizeof(std::int32_t) + sizeof(ContactHistory) + static_cast<std::size_t>(mSlots) * sizeof(double);
+  }
+  /// Bytes held (capacity) by the pair list's partner, history and slot arrays.
+  std::size_t pairStorageBytes() const {
+    return mJ.capacity() * sizeof(std::int32_t) + mHist.capacity() * sizeof(ContactHistory) + mSlot.capacity() * sizeof(double);
+  }
   /// Clears the histories of all pairs touching particle i (e.g. after teleporting it).
-  void invalidate() { mBuilds = 0; mRow.clear(); mJ.clear(); mHist.clear(); }
+  void invalidate() { mBuilds = 0; mRow.clear(); mJ.clear(); mHist.clear(); mSlot.clear(); }
   /// Particles were appended (now n in all): their rows are empty until the next build (which
   /// needsRebuild() asks for), the pairs and histories of the others are kept. No-op before the first build.
   void appendParticles(std::size_t n) {
@@ -52,8 +71,8 @@ class NeighborList {
   }
   /// Drops the rebuild scratch (previous wall lists, FIFO); the next build starts from the current lists.
   void clearScratch() {
-    mWallRowOld.clear(); mWallPOld.clear(); mWallHistOld.clear();
-    mPendJ.clear(); mPendH.clear(); mRowHist.clear();
+    mWallRowOld.clear(); mWallPOld.clear(); mWallHistOld.clear(); mWallSlotOld.clear();
+    mPendJ.clear(); mPendH.clear(); mRowHist.clear(); mPendS.clear(); mRowSlot.clear();
   }
 
  private:
@@ -71,6 +90,9 @@ class NeighborList {
   std::vector<std::int64_t> mWallRow, mWallRowOld;
   std::vector<std::int32_t> mWallP, mWallPOld;
   std::vector<ContactHistory> mWallHist, mWallHistOld;
+  // effect history slots (mSlots doubles per entry, parallel to mHist / mPendH / mRowHist / mWallHist)
+  int mSlots = 0;
+  std::vector<double> mSlot, mPendS, mRowSlot, mWallSlot, mWallSlotOld;
   std::vector<double> mX0, mY0, mZ0;      // positions at last build
   std::vector<Vec3> mWallPoint0;          // wall points at last build
   std::vector<double> mWallRadius0;
