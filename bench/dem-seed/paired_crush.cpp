@@ -37,10 +37,10 @@ int main(int argc, char** argv) {
     const double q = std::log(rb[k].tensileStrength / ra[k].tensileStrength);
     s += q;
     s2 += q * q;
-    std::printf("%2d d %.3f mm spheres %zu  base %7.1f MPa (t %zu s %zu gap %.4f)  variant %7.1f MPa (t %zu s %zu gap %.4f)  ratio %.3f\n",
+    std::printf("%2d d %.3f mm spheres %zu  base %7.1f MPa (t %zu s %zu gap %.4f bonds %zu)  variant %7.1f MPa (t %zu s %zu gap %.4f bonds %zu, +%zu)  ratio %.3f\n",
                 k, ra[k].diameter * 1e3, ra[k].spheres, ra[k].tensileStrength / 1e6, ra[k].tensionBreaks, ra[k].shearBreaks,
-                ra[k].medianBondGap, rb[k].tensileStrength / 1e6, rb[k].tensionBreaks, rb[k].shearBreaks, rb[k].medianBondGap,
-                std::exp(q));
+                ra[k].medianBondGap, ra[k].bonds, rb[k].tensileStrength / 1e6, rb[k].tensionBreaks, rb[k].shearBreaks,
+                rb[k].medianBondGap, rb[k].bonds, rb[k].addedBonds, std::exp(q));
     std::fflush(stdout);
   }
   const double n = o.count, m = s / n, sd = n > 1 ? std::sqrt(std::max(0.0, (s2 - n * m * m) / (n - 1))) : 0.0;

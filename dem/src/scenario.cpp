@@ -106,6 +106,7 @@ SpecimenOptions makeSpecimenOptions(const Model& m, double density) {
   s.shearMean = m.get("bond.shear_strength_mean");
   s.shearSd = m.get("bond.shear_strength_sd");
   s.seed = static_cast<std::uint64_t>(m.get("bond.seed"));
+  s.closeBondGaps = m.get("specimen.close_bond_gaps") != 0;  // random template: bonds at contacts (PFC genesis)
   return s;
 }
 
@@ -894,6 +895,9 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   double membraneLastLateral = -1e300;     // sigma_lat at the previous consolidation check (settling test)
   std::vector<double> membraneInstall;     // R, zBottom, zTop of the installation (replayed on resume)
   std::vector<std::int64_t> heldFlags;     // the grains' fixed flags before stage 1 holds them
+  // oedometer seating stage (specimen.seating_stress > 0): {strain of the bundle's height at seating, steps}
+  // once seated; the 200-step window sums {top force, bottom force, count} while seating
+  std::vector<double> seatingInfo, seatingWindow = {0.0, 0.0, 0.0};
   const std::size_t grainParticles = sim.scene().particles.size();
   auto installLateMembrane = [&](double R, double zb, double zt) {
     const MembraneOptions mo =
@@ -957,6 +961,10 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     if (resumed.has("membrane_last_lateral")) membraneLastLateral = resumed.real("membrane_last_lateral");
     if (resumed.has("membrane_stage")) membraneStage = static_cast<int>(resumed.integer("membrane_stage"));
     if (resumed.has("membrane_held_flags")) heldFlags = resumed.ints("membrane_held_flags");
+    if (resumed.has("seating")) seatingInfo = resumed.reals("seating");
+    if (resumed.has("seating_window")) seatingWindow = resumed.reals("seating_window");
+    if (seatingWindow.size() != 3 || (!seatingInfo.empty() && seatingInfo.size() != 2))
+      throwFormat(resumed.source, "seating_window", {}, "damaged checkpoint", "3 values (seating: 2)");
     res.resumedFromStep = sim.stepCount();
   }
   ckpt.setLastStep(sim.stepCount());
@@ -972,6 +980,8 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
       if (!membraneInstall.empty()) b.setReals("membrane_install", membraneInstall);
       if (!heldFlags.empty()) b.setInts("membrane_held_flags", heldFlags);
     }
+    if (!seatingInfo.empty()) b.setReals("seating", seatingInfo);
+    if (ph == 0 && e.test == TestKind::Oedometer) b.setReals("seating_window", seatingWindow);
     return b;
   };
 
@@ -1071,6 +1081,71 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     rig.H0 = height(sim.scene(), rig);
     rig.A0 = area(sim.scene(), rig);
     rig.V0 = rig.A0 * rig.H0;
+  }
+
+  // --- oedometer seating stage (specimen.seating_stress > 0; docs/dem-scenarios.md "Seating stage"): the
+  // moving platen(s) servo-controlled to the seating stress, at most at the loading speed, until the top
+  // and the bottom platen both carry it (means over 200 steps within seating_tolerance): the column is
+  // jammed, as a lab specimen under its seating load. The strain is zeroed there (H0 = seated height).
+  const double seating = e.test == TestKind::Oedometer ? m.get("specimen.seating_stress") : 0.0;
+  if (seating > 0 && phase == 0) {
+    const double tol = m.get("specimen.seating_tolerance");
+    const double rate0 = m.get("time.strain_rate") > 0 ? m.get("time.strain_rate") : e.axialStrainRate;
+    std::vector<Index> servoed = {rig.top};
+    if (e.movingPlaten == MovingPlaten::Both) servoed.push_back(rig.bottom);
+    if (!o.resume) {  // on resume the servo settings come with the restored walls
+      for (Index w : servoed) {
+        Wall& W = sim.scene().walls[w];
+        W.servo.enabled = true;
+        W.servo.targetStress = seating;
+        W.servo.area = rig.A0;
+        W.servo.gain = 0;  // automatic
+        W.servo.maxVelocity = (e.movingPlaten == MovingPlaten::Both ? 0.5 : 1.0) * rate0 * rig.H0;
+      }
+    }
+    const Index maxSeating = 2'000'000;
+    Index n = consolidationStep;
+    bool seated = false;
+    for (; n < maxSeating; ++n) {
+      ckpt.poll(sim, [&] { return baseBlock(0, n); });
+      if (!stepOnce()) {
+        stopped = true;
+        if (ckpt.enabled()) ckpt.write(sim, baseBlock(0, n));  // continue later with a larger --steps
+        break;
+      }
+      seatingWindow[0] += sim.wallForces()[rig.top].normalForce;
+      seatingWindow[1] += sim.wallForces()[rig.bottom].normalForce;
+      seatingWindow[2] += 1;
+      if (n % 200 == 199) {
+        const double st = seatingWindow[0] / seatingWindow[2] / rig.A0, sb = seatingWindow[1] / seatingWindow[2] / rig.A0;
+        seatingWindow = {0.0, 0.0, 0.0};
+        if (std::abs(st - seating) <= tol * seating && std::abs(sb - seating) <= tol * seating) {
+          seated = true;
+          break;
+        }
+      }
+    }
+    if (!stopped && !seated)
+      throw Error(Error::Info{ErrorKind::Numerical, e.folder, "specimen.seating_stress", fmt::format("{}", seating),
+                              "the oedometer seating stage did not bring the top and bottom platen stresses within "
+                              "specimen.seating_tolerance of the seating stress in 2e6 steps",
+                              "a larger seating_tolerance, more damping or a smaller density scaling"});
+    if (seated) {
+      for (Index w : servoed) {
+        Wall& W = sim.scene().walls[w];
+        W.servo.enabled = false;
+        W.velocity = Vec3::Zero();
+      }
+      const double h = height(sim.scene(), rig);
+      seatingInfo = {(rig.H0 - h) / rig.H0, static_cast<double>(sim.stepCount())};
+      rig.H0 = h;  // strain zeroed at the seating load
+      rig.V0 = rig.A0 * rig.H0;
+    }
+  }
+  if (!seatingInfo.empty()) {
+    res.seatingStress = seating;
+    res.seatingStrain = seatingInfo[0];
+    res.seatingSteps = static_cast<Index>(seatingInfo[1]);
   }
 
   // --- axial loading
@@ -1381,6 +1456,11 @@ void writeSimulationResult(const std::string& outDir, const SimulationResult& r,
   j["fractured_fraction"] = r.finalState.fracturedFraction;
   j["broken_bond_fraction"] = r.finalState.brokenBondFraction;
   j["wall_seconds"] = r.wallSeconds;
+  if (r.seatingSteps > 0) {  // oedometer seating stage (only then: other summaries unchanged)
+    j["seating_stress"] = r.seatingStress;
+    j["seating_strain"] = r.seatingStrain;
+    j["seating_steps"] = r.seatingSteps;
+  }
   if (r.test == TestKind::SingleParticle) {
     j["failure_force"] = r.failureForce;
     j["tensile_strength"] = r.tensileStrength;

@@ -32,6 +32,24 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, con
   packing::BondClosureReport closure;
   if (o.removeOverlaps || o.closeBondGaps) scaled = a0;
   if (o.closeBondGaps) closure = packing::closeBondGaps(scaled);
+  std::size_t addedBonds = 0;
+  if (o.bondTouchingPairs && o.closeBondGaps) {  // PFC bonds every contact: the unbonded pairs that touch after the closure too
+    std::vector<std::vector<std::int32_t>> nb(scaled.size());
+    for (const auto& b : scaled.bonds) nb[b.i].push_back(b.j), nb[b.j].push_back(b.i);
+    const double mult = scaled.bonds.empty() ? 1.0 : scaled.bonds.front().radiusMultiplier;
+    for (std::size_t i = 0; i < scaled.size(); ++i)
+      for (std::size_t j = i + 1; j < scaled.size(); ++j) {
+        const double gap = (scaled.centers[i] - scaled.centers[j]).norm() - scaled.radii[i] - scaled.radii[j];
+        if (gap > 1e-3 * std::min(scaled.radii[i], scaled.radii[j])) continue;
+        if (std::find(nb[i].begin(), nb[i].end(), static_cast<std::int32_t>(j)) != nb[i].end()) continue;
+        packing::Bond b;
+        b.i = static_cast<std::int32_t>(i);
+        b.j = static_cast<std::int32_t>(j);
+        b.radiusMultiplier = mult;
+        scaled.bonds.push_back(b);
+        ++addedBonds;
+      }
+  }
   if (o.removeOverlaps) radiusScale = 1.0 - packing::removeSubSphereOverlaps(scaled, o.overlapPolicy);
   const packing::Agglomerate& a = (o.removeOverlaps || o.closeBondGaps) ? scaled : a0;
   if (a.size() == 0) throwValue({}, "agglomerate", "0 spheres", "empty agglomerate", "at least one sphere");
@@ -148,6 +166,7 @@ CrushResult crushAgglomerate(const packing::Agglomerate& a0, const Model& m, con
   r.fragments = bondComponents(sim.scene().bonds, all, lab);
   r.radiusScale = radiusScale;
   r.closure = closure;
+  r.addedBonds = addedBonds;
   if (!a.bonds.empty()) {
     std::vector<double> gaps;
     gaps.reserve(a.bonds.size());
@@ -228,6 +247,7 @@ std::vector<CrushResult> crushStudy(const Model& m, const CrushStudyOptions& o) 
       co.removeOverlaps = true;
       co.overlapPolicy = o.overlapPolicy;
       co.closeBondGaps = m.given("specimen.close_bond_gaps") ? m.get("specimen.close_bond_gaps") > 0 : o.closeBondGaps;
+      co.bondTouchingPairs = co.closeBondGaps && m.get("specimen.bond_touching_pairs") > 0;
       co.platenVelocity = o.platenVelocity;
       co.threads = o.threads;
       co.diameter = d;

@@ -8,6 +8,7 @@
 
 #include "grainlab/core/error.h"
 #include "grainlab/dem/bond_law.h"
+#include "grainlab/packing/bond_closure.h"
 #include "grainlab/packing/bonds.h"
 #include "grainlab/packing/hcp.h"
 #include "grainlab/packing/overlap_removal.h"
@@ -160,6 +161,9 @@ Specimen buildSpecimen(const Scan& scan, const SpecimenGeometry& geometry, const
                  fmt::format("random template spheres too large for the mean grain radius {:.4g} m", meanR),
                  "Rmax < half the mean grain radius");
     tmpl = packing::makeRandomTemplate(2.0 * meanR, ro);
+    // bonds at contacts (PFC genesis): close the bonded pairs' gaps before the overlap removal, which then
+    // only shrinks radii where unbonded pairs still overlap (packing/bond_closure.h)
+    if (o.closeBondGaps) packing::closeBondGaps(tmpl.agglomerate);
     removeInitialOverlaps(tmpl.agglomerate);
     // BPM leaves residual overlaps (with the container too): scale so every sub-sphere lies inside
     // the grain's sphere and touching grains do not start with overlapping sub-spheres

@@ -103,3 +103,38 @@ TEST(SpecimenRandom, InitialOverlapsRemovedSoBondedSpheresStartAtRest) {
     for (std::size_t j = i + 1; j < 4; ++j)
       EXPECT_GE((a.centers[i] - a.centers[j]).norm(), a.radii[i] + a.radii[j] - 1e-12) << i << "-" << j;
 }
+
+// SpecimenOptions::closeBondGaps (model specimen.close_bond_gaps, default 1 through makeSpecimenOptions): the
+// template's bonded pairs touch (PFC genesis: bonds at contacts), instead of the ~85 % left apart by the
+// overlap removal alone.
+TEST(SpecimenRandom, CloseBondGapsPutsTheTemplateBondsAtContacts) {
+  const Scan scan = threeGrains();
+  SpecimenGeometry geo;
+  geo.radius = 3e-3;
+  geo.height = 3e-3;
+  SpecimenOptions o;
+  o.agglomerates = true;
+  o.agglomerateTemplate = "random";
+  o.subRadius = 0.06e-3;
+  o.bondTemplate.kind = BondKind::Parallel;
+  o.bondTemplate.kn = 7e14;
+  o.bondTemplate.ks = 3e14;
+  auto touchingShare = [&](bool close) {
+    o.closeBondGaps = close;
+    const Specimen sp = buildSpecimen(scan, geo, o);
+    const auto& P = sp.scene.particles;
+    const auto& B = sp.scene.bonds;
+    std::size_t touching = 0;
+    for (std::size_t b = 0; b < B.size(); ++b) {
+      const Index i = B.i[b], j = B.j[b];
+      const double dist = std::sqrt(std::pow(P.x[i] - P.x[j], 2) + std::pow(P.y[i] - P.y[j], 2) + std::pow(P.z[i] - P.z[j], 2));
+      const double gap = dist - P.radius[i] - P.radius[j];
+      if (std::abs(gap) < 1e-3 * std::min(P.radius[i], P.radius[j])) ++touching;
+    }
+    return static_cast<double>(touching) / static_cast<double>(B.size());
+  };
+  const double open = touchingShare(false), closed = touchingShare(true);
+  EXPECT_LT(open, 0.5);
+  EXPECT_GT(closed, 0.95);
+  std::printf("bonded pairs touching: %.3f without closure, %.3f with\n", open, closed);
+}

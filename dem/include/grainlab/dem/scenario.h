@@ -107,6 +107,11 @@ struct SimulationResult {
   Index resumedFromStep = -1;   ///< step of the checkpoint this run resumed from (-1: started afresh)
   Index checkpointsWritten = 0; ///< checkpoints written by this process
   double checkpointSeconds = 0; ///< wall time spent writing them (s)
+  /// Oedometer seating stage (model specimen.seating_stress > 0): the seating stress (Pa), the strain of the
+  /// bundle's height at which the top and bottom platens both carried it (the slack taken up), and the
+  /// step count at that moment. The curves' axial_strain is counted from the seated height. 0 without it.
+  double seatingStress = 0, seatingStrain = 0;
+  Index seatingSteps = 0;
 };
 
 /// Runs the bundle's test from its scan_000 with the model (see the file comment): builds the specimen

@@ -54,6 +54,10 @@ struct CrushOptions {
                                  ///< BPM genesis (seed ch. 6: "parallel bonds were assigned to all contact
                                  ///< points"); CrushResult::closure reports it. Model key
                                  ///< specimen.close_bond_gaps (when given) overrides this in crushStudy.
+  bool bondTouchingPairs = false; ///< after closeBondGaps: also bond the unbonded pairs that end touching
+                                 ///< (gap <= 1e-3 min(r_i, r_j)), as PFC's genesis bonds every contact (seed
+                                 ///< ch. 6 "all contact points"); CrushResult::addedBonds counts them. Model
+                                 ///< key specimen.bond_touching_pairs (default 0; session 6 experiment).
 };
 
 /// Fragment pattern of a crushed agglomerate (seed ch. 8: hcp splits axially, cubic sheds boundary
@@ -88,6 +92,7 @@ struct CrushResult {
   double meanCoordination = 0;   ///< 2 bonds / spheres of the initial agglomerate
   double radiusScale = 1;        ///< 1 − the largest relative radius reduction of removeOverlaps (1 = none)
   packing::BondClosureReport closure;  ///< closeBondGaps (sweeps = 0 when not applied)
+  std::size_t addedBonds = 0;    ///< bonds added by CrushOptions::bondTouchingPairs
   double medianBondGap = 0;      ///< median gap / min(r_i, r_j) of the bonded pairs as crushed (> 0: no contact)
   FragmentPattern pattern;       ///< fragment classification at the end of the run
   double timestep = 0;

@@ -47,6 +47,12 @@ struct SpecimenOptions {
   /// sphere count).
   std::string agglomerateTemplate = "hcp";
   double rmaxOverRmin = 1.2;
+  /// Random template only: before the overlap removal, move the template's sub-sphere centres until every
+  /// bonded pair touches (packing::closeBondGaps; PFC's BPM genesis installs the parallel bonds at the
+  /// contacts, seed ch. 6 and 7 "parallel bonds were assigned at the contact points"). false: the overlap
+  /// removal alone, which leaves ~85 % of the bonded pairs apart (sessions 2-5). The model key
+  /// specimen.close_bond_gaps (default 1) sets it in makeSpecimenOptions.
+  bool closeBondGaps = false;
 };
 
 /// Removes the residual overlaps a random (BPM) packing leaves between its sub-spheres: each radius
