@@ -62,6 +62,8 @@ struct DiagnoseCli {
   std::string forward = "auto";
   double bicThreshold = 10.0;
   bool noPlots = false;
+  std::string ratioFloor = "signal";
+  bool noFrictionCalibration = false;
 };
 }  // namespace
 
@@ -87,6 +89,12 @@ void registerDiagnose(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "column", "dem"}));
   cmd->add_option("--bic-threshold", o->bicThreshold, "ΔBIC an effect must earn to be kept")->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", o->noPlots, "skip gnuplot (diagnosis.json and report.html are still written)");
+  cmd->add_option("--dem-ratio-floor", o->ratioFloor,
+                  "DEM stage: the force ratio's 3 % misfit floor is taken of its signal 1 - ratio (signal, default) or of "
+                  "the ratio itself (ratio, sessions 1-5); the recording's noise and the DEM chaos floor bound it from below")
+      ->check(CLI::IsMember({"signal", "ratio"}));
+  cmd->add_flag("--no-friction-calibration", o->noFrictionCalibration,
+                "DEM stage of an oedometer: do not calibrate the grain friction from the lateral-stress ratio (sessions 1-5)");
   cmd->callback([o] {
     using namespace grainlab::diagnose;
     // Under mpirun (several ranks): rank 0 diagnoses, the others run its simulations (distributed.h).
@@ -98,6 +106,8 @@ void registerDiagnose(CLI::App& app) {
     opt.budgetMinutes = o->budgetMinutes;
     opt.threads = o->threads;
     opt.bicThreshold = o->bicThreshold;
+    opt.demRatioSignalFloor = o->ratioFloor == "signal";
+    opt.demFrictionFromLateral = !o->noFrictionCalibration;
     ForwardModels fm = makeForwardModels(o->forward, rec, model);
     if (mpi && mpi->rank() != 0) {
       std::map<std::string, const Simulator*> sims;

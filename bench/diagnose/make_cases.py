@@ -76,6 +76,40 @@ CASES += [
     ("ctrl_g_loop", "grainlab", "oedometer", None, {}, None),
     ("hz_g_loop", "grainlab", "oedometer", "hertz_contact", {"shear_modulus": 3.0e8}, None),
 ]
+# the 300-grain timing case (session 6, issue 7's "300-grain oedometer diagnosed in <= 15 minutes"): wall
+# friction 0.2 on a taller specimen, made with `--select big --grains 300` (P1's packing stacked in z, see
+# stacked_scan0). Appended last, so that every older id stays the same. `--select big`.
+BIG_CASES = ["wf_g_big"]
+CASES += [
+    ("wf_g_big", "grainlab", "oedometer", "wall_friction", {"mu_wall": 0.2}, None),
+]
+
+
+def stacked_scan0(src, n, H, dst):
+    """A specimen of n grains from P1's scan_000 (200 grains, heights 0..H): the packing repeated in z with
+    period H (each copy touches the plane z = kH from above, the one below from below, so copies do not
+    overlap), the n lowest grains kept; returns the new height max(z + r). Grains keep their radii and the
+    mould radius; ids are renumbered 0..n-1."""
+    lines = open(src).read().strip().splitlines()
+    head, rows = lines[0], [l.split(",") for l in lines[1:]]
+    cols = head.split(",")
+    iz, ir = cols.index("z"), cols.index("radius")
+    grains = []
+    k = 0
+    while len(grains) < n + len(rows):
+        for r in rows:
+            g = list(r)
+            g[iz] = "%.9e" % (float(r[iz]) + k * H)
+            grains.append(g)
+        k += 1
+    grains.sort(key=lambda g: float(g[iz]))
+    grains = grains[:n]
+    with open(dst, "w") as f:
+        f.write(head + "\n")
+        for i, g in enumerate(grains):
+            g[0] = str(i)
+            f.write(",".join(g) + "\n")
+    return max(float(g[iz]) + float(g[ir]) for g in grains)
 
 
 def loop_path(final, step=1e-3, loop_step=2.5e-4, reversals=((0.03, 0.0015), (0.075, 0.0015))):
@@ -150,6 +184,8 @@ def main():
     ap.add_argument("--final-strain", type=float, default=0.08)
     ap.add_argument("--confining", type=float, default=2.0e5, help="triaxial confining stress (Pa)")
     ap.add_argument("--scan0", default=P1 + "/scan_000.csv")
+    ap.add_argument("--grains", type=int, default=0,
+                    help="grains of the specimen (0: the scan0 as is; N: P1's packing stacked in z, the N lowest grains)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     p1 = json.load(open(P1 + "/experiment.json"))
@@ -160,13 +196,18 @@ def main():
     os.makedirs(a.out + "/truth", exist_ok=True)
     work = a.out + "/work"
     os.makedirs(work, exist_ok=True)
+    if a.grains > 0:
+        scan0 = work + "/scan0_%d_grains.csv" % a.grains
+        H = stacked_scan0(a.scan0, a.grains, H, scan0)
+        a.scan0 = scan0
     sel = None
     if a.select:
         sel = (set(LEGACY) if a.select == "legacy" else set(AGGLOMERATE_CASES) if a.select == "agg"
-               else set(LOOP_CASES) if a.select == "loop" else set(a.select.split(",")))
+               else set(LOOP_CASES) if a.select == "loop" else set(BIG_CASES) if a.select == "big"
+               else set(a.select.split(",")))
     skip = set(a.skip.split(",")) if a.skip else set()
     # the agglomerate and loop cases come after, so that the 19 older ids (and the agglomerate ones) stay the same
-    base = len(CASES) - len(AGGLOMERATE_CASES) - len(LOOP_CASES)
+    base = len(CASES) - len(AGGLOMERATE_CASES) - len(LOOP_CASES) - len(BIG_CASES)
     order = list(range(base))
     rng.shuffle(order)
     order += list(range(base, len(CASES)))
@@ -180,7 +221,7 @@ def main():
         young = round(10 ** rng.uniform(7.8, 8.5), -5)
         if (a.only and engine[0] != a.only) or (sel is not None and tag not in sel) or tag in skip:
             continue
-        if sel is None and (tag in AGGLOMERATE_CASES or tag in LOOP_CASES):  # expensive / new: only when selected
+        if sel is None and (tag in AGGLOMERATE_CASES or tag in LOOP_CASES or tag in BIG_CASES):  # expensive / new: only when selected
             continue
         path = loop_path(a.final_strain) if tag in LOOP_CASES else strains
         agg = tag in AGGLOMERATE_CASES

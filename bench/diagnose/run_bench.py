@@ -44,6 +44,7 @@ def main():
     ap.add_argument("--budget-minutes", default="15")
     ap.add_argument("--results", default=None)
     ap.add_argument("--no-p1", action="store_true")
+    ap.add_argument("--extra", default="", help="further diagnose options, one string (e.g. '--dem-ratio-floor ratio')")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     jobs = []
@@ -64,7 +65,7 @@ def main():
         out = os.path.join(a.out, cid)
         t0 = time.time()
         cmd = [a.grainlab, "-q", "diagnose", bundle, "--out", out, "--forward", a.forward, "--budget-minutes", a.budget_minutes,
-               "--threads", a.threads, "--no-plots"]
+               "--threads", a.threads, "--no-plots"] + a.extra.split()
         umodel = os.path.join(caseDir.get(cid, ""), "models", cid + ".toml")  # the user's model (agglomerate cases)
         if cid in caseDir and os.path.exists(umodel):
             cmd += ["--model", umodel]

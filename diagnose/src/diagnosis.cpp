@@ -229,6 +229,144 @@ double medianStressRatio(const Context& h, const ObservableSet& so) {
   return r[r.size() / 2];
 }
 
+/// Linear interpolation of a curve observable at strain e (its strains non-decreasing); NaN outside.
+double curveAt(const Observable& o, double e) {
+  if (o.strain.empty() || e < o.strain.front() || e > o.strain.back()) return std::numeric_limits<double>::quiet_NaN();
+  auto it = std::lower_bound(o.strain.begin(), o.strain.end(), e);
+  std::size_t j = static_cast<std::size_t>(it - o.strain.begin());
+  if (j == 0) return o.y[0];
+  const double e0 = o.strain[j - 1], e1 = o.strain[j];
+  return e1 > e0 ? o.y[j - 1] + (o.y[j] - o.y[j - 1]) * (e - e0) / (e1 - e0) : o.y[j];
+}
+
+/// Median lateral-stress ratio K = σ_lat / σ̄_v over strain > 25 % of the range, σ̄_v the mean of the top
+/// and bottom platen stresses (the top alone where the bottom is absent): wall friction lowers the vertical
+/// stress with depth, and the wall sees the mean, so K is, to first order, free of μ_w. NaN when absent.
+double lateralRatio(const ObservableSet& o, double strainMax) {
+  if (!o.count("lateral_stress") || !o.count("axial_stress")) return std::numeric_limits<double>::quiet_NaN();
+  const Observable& L = o.at("lateral_stress");
+  const Observable& A = o.at("axial_stress");
+  const Observable* B = o.count("bottom_stress") ? &o.at("bottom_stress") : nullptr;
+  std::vector<double> k;
+  for (std::size_t i = 0; i < L.y.size() && i < L.strain.size(); ++i) {
+    const double e = L.strain[i];
+    if (e <= 0.25 * strainMax) continue;
+    double v = curveAt(A, e);
+    if (B) {
+      const double b = curveAt(*B, e);
+      if (std::isfinite(b)) v = 0.5 * (v + b);
+    }
+    if (std::isfinite(v) && v > 0 && std::isfinite(L.y[i])) k.push_back(L.y[i] / v);
+  }
+  if (k.size() < 3) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(k.begin(), k.begin() + k.size() / 2, k.end());
+  return k[k.size() / 2];
+}
+
+/// Grain friction from the lateral-stress ratio (DiagnoseOptions::demFrictionFromLateral): DEM runs at μ₀
+/// and μ₀ − probe (one batch), a secant step to the recorded K, μ from the least-squares line K(μ)
+/// through the three. Returns `s` with the calibrated friction (unchanged when K does not identify it).
+ModelState calibrateFriction(Context& h, ModelState s, const Bound& bound, double probe, const std::vector<FitParam>& stiff,
+                             Refinement::FrictionCalibration& fc) {
+  fc.attempted = true;
+  // first the stress level: K of a packing squeezed at the wrong stiffness (the column screening's kn can be
+  // 500× too soft: case_04 656 N/m vs 3.2e5) is not the recording's K. Stiffness × median(recorded /
+  // simulated axial stress), up to 3 rounds while off by > 10 % (the run at the result is the first probe).
+  for (int round = 0; round < 3 && h.affords(1); ++round) {
+    auto so = h.tryObservables(s);
+    if (!so) break;
+    const double ratio = medianStressRatio(h, *so);
+    if (std::abs(ratio - 1) < 0.1) break;
+    bool changed = false;
+    for (const auto& fp : stiff)
+      if (isStiffness(fp.name) && s.params.count(fp.name)) {
+        const double v = std::clamp(s.params.at(fp.name) * ratio, fp.bound.lo, fp.bound.hi);
+        changed = v != s.params.at(fp.name);
+        s.params[fp.name] = v;
+        break;
+      }
+    if (!changed) break;
+  }
+  fc.before = s.params.count("friction") ? s.params.at("friction") : 0.5;
+  fc.after = fc.before;
+  fc.kRecorded = lateralRatio(h.recObs, h.strainMax);
+  if (!std::isfinite(fc.kRecorded)) {
+    fc.note = "no lateral-stress ratio in the recording";
+    return s;
+  }
+  const double lo = std::max(bound.lo, 0.05), hi = std::min(bound.hi, 1.0);
+  auto at = [&](double mu) {
+    ModelState t = s;
+    t.params["friction"] = std::clamp(mu, lo, hi);
+    return t;
+  };
+  auto kOf = [&](const ModelState& t) {
+    auto so = h.tryObservables(t);
+    return so ? lateralRatio(*so, h.strainMax) : std::numeric_limits<double>::quiet_NaN();
+  };
+  const double mu0 = std::clamp(fc.before, lo, hi);
+  double mu1 = mu0 - probe >= lo ? mu0 - probe : mu0 + probe;
+  if (!h.affords(2)) {
+    fc.note = "skipped: budget";
+    return s;
+  }
+  std::vector<ModelState> b1 = {at(mu0), at(mu1)};
+  h.misfits(b1, h.opt.misfit);  // one parallel batch (cached: the observables below are cache hits)
+  fc.probes = {{b1[0].params.at("friction"), kOf(b1[0])}, {b1[1].params.at("friction"), kOf(b1[1])}};
+  auto lineFit = [&]() {  // least squares K = a + b μ over the finite probes; returns {a, b, residual sd}
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (auto [m, k] : fc.probes)
+      if (std::isfinite(k)) n += 1, sx += m, sy += k, sxx += m * m, sxy += m * k;
+    if (n < 2 || n * sxx - sx * sx <= 0) return std::tuple<double, double, double>{0, 0, 0};
+    const double b = (n * sxy - sx * sy) / (n * sxx - sx * sx), a = (sy - b * sx) / n;
+    double ss = 0;
+    for (auto [m, k] : fc.probes)
+      if (std::isfinite(k)) ss += std::pow(k - a - b * m, 2);
+    return std::tuple<double, double, double>{a, b, n > 2 ? std::sqrt(ss / (n - 2)) : 0.0};
+  };
+  auto [a, b, sd] = lineFit();
+  // K falls with μ (Jaky: K0 = 1 − sin φ, dK/dμ = −0.72 at μ = 0.5; the DEM packings here: ≈ −0.3); a slope
+  // within the run-to-run scatter of K (≈ 0.01 over a probe of 0.15, i.e. |b| < 0.07) does not identify μ
+  const double minSlope = 0.01 / probe;
+  if (!(b < -minSlope)) {
+    fc.slope = b;
+    fc.note = fmt::format("K(μ) does not fall with μ beyond the scatter (dK/dμ = {:.3g}): friction not calibrated", b);
+    return s;
+  }
+  // secant step to the recorded K, within ±0.35 of the probes
+  const double span = 0.35;
+  double mu2 = std::clamp((fc.kRecorded - a) / b, std::max(lo, std::min(mu0, mu1) - span), std::min(hi, std::max(mu0, mu1) + span));
+  if (std::abs(mu2 - mu0) > 0.2 * probe && std::abs(mu2 - mu1) > 0.2 * probe && h.affords(1)) {
+    ModelState t2 = at(mu2);
+    h.misfits({t2}, h.opt.misfit);
+    fc.probes.push_back({t2.params.at("friction"), kOf(t2)});
+    std::tie(a, b, sd) = lineFit();
+  }
+  fc.slope = b;
+  if (!(b < -minSlope)) {
+    fc.note = fmt::format("K(μ) does not fall with μ beyond the scatter (dK/dμ = {:.3g}): friction not calibrated", b);
+    return s;
+  }
+  double muMin = 1e9, muMax = -1e9;
+  for (auto [m, k] : fc.probes) muMin = std::min(muMin, m), muMax = std::max(muMax, m);
+  // the root of the least-squares line, no further than half a probe outside the runs made
+  const double mu = std::clamp((fc.kRecorded - a) / b, std::max(lo, muMin - 0.5 * probe), std::min(hi, muMax + 0.5 * probe));
+  fc.after = mu;
+  fc.applied = true;
+  std::string pr;
+  for (auto [m, k] : fc.probes) pr += fmt::format("{}μ {:.3f}: K {:.4f}", pr.empty() ? "" : ", ", m, k);
+  std::string kn;
+  for (const auto& fp : stiff)
+    if (isStiffness(fp.name) && s.params.count(fp.name)) {
+      kn = fmt::format(" at {} {:.4g} (rescaled to the recorded stress)", fp.name, s.params.at(fp.name));
+      break;
+    }
+  fc.note = fmt::format("grain friction from the lateral-stress ratio K = σ_lat/σ̄_v: recorded K {:.4f}; DEM{} {}; line dK/dμ = {:.3f} "
+                        "(scatter {:.3g}) -> μ = {:.3f} (was {:.3f})",
+                        fc.kRecorded, kn, pr, b, sd, mu, fc.before);
+  return at(mu);
+}
+
 /// High-fidelity fit: stiffness rescaled from one run (stresses of a strain-controlled test scale
 /// with the contact stiffness), then Levenberg–Marquardt with forward differences, each iteration's
 /// k perturbed runs and two trial steps (λ, 10λ) run in parallel.
@@ -871,6 +1009,15 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
       ModelState b0 = d.baseline.state;
       for (const auto& [name, r] : refine->baselineParameters())
         if (!b0.params.count(name)) b0.params[name] = r.initial;
+      // session 6: the grain friction from the lateral-stress ratio (oedometer with σ_lat recorded), before
+      // the baseline fit, so that the baseline and the effect fit share it (case_07: μ 0.5 vs truth 0.386 made
+      // the wall friction spoil rotations and lateral stress and ΔBIC reject μ_w = 0.099)
+      const bool frictionFitted = std::any_of(hbase.begin(), hbase.end(), [](const FitParam& p) { return p.name == "friction"; });
+      if (opt.demFrictionFromLateral && !demOnly && !frictionFitted && !model.fixed.count("friction") && !model.ranges.count("friction") &&
+          refine->baselineParameters().count("friction") && h.use.count("lateral_stress")) {
+        const auto& r = refine->baselineParameters().at("friction");
+        b0 = calibrateFriction(h, b0, Bound{r.lo, r.hi, r.logScale}, opt.demFrictionProbe, hbase, rf.friction);
+      }
       // Budget order: the effect's fit (what the diagnosis reports) comes first. The baseline's own
       // Levenberg–Marquardt iterations run only while the effect fit's runs (stiffness rescale, its
       // start, refineIterations × (k + 2)) stay affordable; a less-converged baseline only makes the
@@ -944,7 +1091,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
         std::vector<FitParam> hfin = hbase;
         ModelState f0 = d.final.state;
         for (auto& [n, v] : rf.baseline.state.params)
-          if (isStiffness(n)) f0.params[n] = v;
+          if (isStiffness(n) || (n == "friction" && rf.friction.applied)) f0.params[n] = v;
         for (const auto& m : d.missing)
           for (auto& p : effectFitParams(*findEffect(m.name))) hfin.push_back(p);
         // warm start from the DEM baseline (its stiffness, the effect at its screening value) and,
@@ -1043,6 +1190,7 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
                                better.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(better, ", ")),
                                worse.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(worse, ", ")));
       }
+      if (rf.friction.attempted) rf.note += "; " + rf.friction.note;
       if (baselineCut)
         rf.note += "; the baseline re-fit stopped early to leave the budget to the effect's fit (its misfit may be overstated)";
     } catch (const Error& e) {
@@ -1088,6 +1236,9 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
 
       // DEM screening of what the screening model cannot test faithfully (all candidates with the DEM alone)
       const int maxDem = std::max(0, opt.maxEffects - static_cast<int>(d.missing.size()));
+      std::set<std::string> screenAgain;  // column-screened effects with ΔBIC passed but rejected on the held-out test
+      for (const auto& r : d.ranking)
+        if (r.tried && !r.kept && r.deltaBic > opt.bicThreshold) screenAgain.insert(r.name);
       try {
       for (int round = 0; opt.demScreen && round < maxDem && h.timeLeft(); ++round) {
         std::vector<FitParam> cp = hbase;
@@ -1099,7 +1250,26 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
         std::map<std::string, double> hints;
         for (const auto& r : d.ranking)
           for (const auto& [n, v] : r.fittedParameters) hints[n] = v;
-        const std::set<std::string> skip = demOnly ? std::set<std::string>{} : sim.faithfulEffects();
+        std::set<std::string> skip = demOnly ? std::set<std::string>{} : sim.faithfulEffects();
+        // session 6: the screening model vouches for its effects only where it represents the recording; a
+        // calibrated stiffness at its bound says it does not (300-grain case: kn = 100 N/m, the bound, with
+        // 1–2 % strain of nearly zero stress at the start, and its held-out test then rejected wall friction
+        // that the DEM baseline's force-ratio mismatch, severity 12, shows). Then the DEM screens them too.
+        // Only the effects it found evidence for (ΔBIC passed) and rejected on the held-out test are re-screened:
+        // with all of them the YADE control (kn also at the bound) was given viscous_damping by the DEM screening.
+        if (!skip.empty() && !screenAgain.empty())
+          for (const auto& fp : baselineFitParams(sim, model))
+            if (isStiffness(fp.name) && d.screeningBaseline.state.params.count(fp.name)) {
+              const double v = d.screeningBaseline.state.params.at(fp.name), u = toUnit(v, fp.bound);
+              if (u < 1e-3 || u > 1 - 1e-3) {
+                if (round == 0)
+                  rf.note += fmt::format("; {} screening's {} = {} is at its bound: its held-out rejection of {} is not trusted, "
+                                         "the DEM screens it too",
+                                         d.screeningSimulator, fp.name, fmtNum(v), fmt::join(screenAgain, ", "));
+                for (const auto& n : screenAgain) skip.erase(n);
+                break;
+              }
+            }
         DemScreenResult ds = demScreen(h, d.final, cp, skip, hints, train, held);
         if (round == 0) {
           if (demOnly) {
@@ -1185,6 +1355,16 @@ Diagnosis diagnose(const Recording& rec, const Simulator& sim, const UserModel& 
   return d;
 }
 
+namespace {
+Json frictionJson(const Refinement::FrictionCalibration& f) {
+  if (!f.attempted) return Json(nullptr);
+  Json pr = Json::array();
+  for (auto [m, k] : f.probes) pr.push_back({{"friction", m}, {"k", std::isfinite(k) ? Json(k) : Json(nullptr)}});
+  return {{"applied", f.applied}, {"k_recorded", f.kRecorded}, {"probes", pr}, {"dk_dmu", f.slope},
+          {"friction_before", f.before}, {"friction_after", f.after}, {"note", f.note}};
+}
+}  // namespace
+
 Json diagnosisJson(const Diagnosis& d) {
   auto misfitJson = [](const FitResult& f) {
     Json per = Json::object();
@@ -1242,6 +1422,7 @@ Json diagnosisJson(const Diagnosis& d) {
                        {"delta_bic", d.refinement.deltaBic}, {"confirmed", d.refinement.confirmed},
                        {"chaos_scale", d.refinement.chaosScale},
                        {"force_ratio_scale", {{"before", d.refinement.ratioScaleBefore}, {"dem_stage", d.refinement.ratioScaleAfter}}},
+                       {"friction_calibration", frictionJson(d.refinement.friction)},
                        {"effect_fit", d.refinement.effectFit.fitted.empty()
                                           ? Json(nullptr)
                                           : Json{{"effects", d.refinement.effectFit.state.effects},

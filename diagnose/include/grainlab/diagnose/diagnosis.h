@@ -54,7 +54,19 @@ struct DiagnoseOptions {
   bool demFitFriction = false;
   /// DEM stage (with the chaos floor): the force ratio's 3 % floor is taken of 1 − ratio (its signal)
   /// instead of the ratio; the recording's noise and the DEM chaos floor still bound it from below.
-  bool demRatioSignalFloor = false;
+  /// On by default since session 6 (with the grain friction calibrated from the lateral-stress ratio:
+  /// case_07 μ_w 0.0957 vs 0.1, controls `[]`); sessions 1–5: off (3 % of the ratio ≈ 5× the DEM chaos).
+  bool demRatioSignalFloor = true;
+  /// DEM stage of an oedometer whose recording has the lateral (mould-wall) stress: before the DEM
+  /// baseline fit, calibrate the grain friction μ from the lateral-stress ratio
+  /// K = σ_lat / ((σ_top + σ_bottom)/2) (session 6; the mean vertical stress, not the platen's, so that
+  /// wall friction, which lowers the stress below the platen, does not bias K): the DEM at μ₀ and
+  /// μ₀ − demFrictionProbe (one parallel batch), a secant step to the recorded K, then μ from the
+  /// least-squares line K(μ) through the three runs. μ then stays fixed (baseline and effect fits alike).
+  /// Skipped when the model file fixes or ranges the friction, with the DEM alone (friction is fitted
+  /// there), or when K(μ) does not fall with μ by more than the runs' scatter.
+  bool demFrictionFromLateral = true;
+  double demFrictionProbe = 0.15;
   MisfitOptions misfit;
   ObservableOptions observables;
 };
@@ -114,6 +126,15 @@ struct Refinement {
   std::map<std::string, double> chaosScale;
   double ratioScaleBefore = 0;  ///< force_ratio scale before DiagnoseOptions::demRatioSignalFloor (0: not applied)
   double ratioScaleAfter = 0;   ///< and the one the DEM stage used (after the chaos floor)
+  /// Grain-friction calibration from the lateral-stress ratio (DiagnoseOptions::demFrictionFromLateral).
+  struct FrictionCalibration {
+    bool attempted = false, applied = false;
+    double kRecorded = 0;                 ///< recorded median K = σ_lat / σ̄_v (strain > 25 % of the range)
+    std::vector<std::pair<double, double>> probes;  ///< (μ, simulated K) of each DEM run
+    double slope = 0;                     ///< least-squares dK/dμ
+    double before = 0, after = 0;         ///< μ before and after
+    std::string note;
+  } friction;
 };
 
 struct Diagnosis {
