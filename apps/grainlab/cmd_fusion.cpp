@@ -4,11 +4,13 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "grainlab/core/error.h"
 #include "grainlab/fusion/contact_forces.h"
 #include "grainlab/fusion/fusion_io.h"
+#include "grainlab/fusion/load_steps.h"
 #include "grainlab/fusion/matching.h"
 #include "grainlab/fusion/synthetic_case.h"
 #include "grainlab/fusion/synthetic_chain.h"
@@ -24,8 +26,14 @@ struct MatchArgs {
 };
 
 struct ForceArgs {
-  std::string grains, contacts, loads, out, vtp;
+  // One entry per load step (repeat the flag for several steps, all in step order).
+  std::vector<std::string> grains, contacts, loads, out, vtp;
   std::string solver = "auto";
+  std::string joint = "neighbours";
+  double minShared = 0.95;
+  bool guard = true;
+  double evidencePenalty = 1.0;
+  int neighbours = 1;
   ForceOptions o;
 };
 
@@ -61,28 +69,83 @@ void runMatch(const MatchArgs& a) {
   }
 }
 
+void printForceSummary(const std::vector<ForceContact>& contacts, const ForceSolution& s, const ForceOptions& o) {
+  int ident = 0;
+  for (auto v : s.identifiable) ident += v;
+  double maxRes = 0;
+  for (const auto& r : s.stressResidual) maxRes = std::max(maxRes, r.cwiseAbs().maxCoeff());
+  std::printf("%zu contacts, %d equations, rank %d of %d (nullity %d), %d linearly identifiable\n", contacts.size(),
+              s.equations, s.rank, s.unknowns, s.nullity, ident);
+  std::printf("ADMM %d iterations (%s)%s; chi2 %.4g; max stress residual %.4g Pa\n", s.iterations,
+              s.converged ? "converged" : "NOT converged", s.polished ? ", polished" : "", s.chi2, maxRes);
+  std::printf("%s solver; prior sigma %.3g x typical force %.4g N%s\n", s.sparse ? "sparse" : "dense",
+              s.priorRelativeSigma, s.forceScale, o.empiricalBayesPrior && !s.sparse ? " (empirical Bayes)" : "");
+}
+
+/// Several load steps (--grains/--contacts/--out repeated): fusion::solveLoadSteps.
+void runForceSteps(const ForceArgs& a, const ForceOptions& o) {
+  const std::size_t S = a.grains.size();
+  auto count = [&](const char* flag, std::size_t n, bool optional) {
+    if (n != S && !(optional && n == 0))
+      throw Error(Error::Info{ErrorKind::Value, "fuse forces", flag, std::to_string(n) + " given",
+                              "one per load step (as many as --grains)", std::to_string(S) + (optional ? " or 0" : "")});
+  };
+  count("--contacts", a.contacts.size(), false);
+  count("--out", a.out.size(), false);
+  count("--loads", a.loads.size(), true);
+  count("--vtp", a.vtp.size(), true);
+  std::vector<LoadStep> steps(S);
+  for (std::size_t k = 0; k < S; ++k) {
+    steps[k].grains = readForceGrainsCsv(a.grains[k]);
+    if (steps[k].grains.size() != steps[0].grains.size())
+      throw Error(Error::Info{ErrorKind::Value, a.grains[k], "rows", std::to_string(steps[k].grains.size()) + " grains",
+                              "every load step lists the same tracked grains in the same row order",
+                              std::to_string(steps[0].grains.size()) + " (as " + a.grains[0] + ")"});
+    steps[k].contacts = readContactsCsv(a.contacts[k], steps[k].grains.size());
+    if (!a.loads.empty()) steps[k].loads = readLoadsCsv(a.loads[k]);
+  }
+  LoadStepOptions lo;
+  lo.forces = o;
+  lo.chain = a.joint == "chain";
+  lo.neighbours = a.neighbours;
+  lo.guard = a.guard;
+  lo.minSharedContacts = a.minShared;
+  lo.evidencePenalty = a.evidencePenalty;
+  const LoadStepSolution r = solveLoadSteps(steps, lo);
+  for (std::size_t k = 0; k < S; ++k) {
+    writeForcesCsv(a.out[k], steps[k].contacts, r.joint[k]);
+    if (!a.vtp.empty()) writeForceNetworkVtp(a.vtp[k], steps[k].grains, steps[k].contacts, r.joint[k].force, r.joint[k].identifiable);
+  }
+  if (!globals().quiet) {
+    std::printf("%zu load steps solved jointly (%s)%s\n", S, lo.chain ? "chain smoother" : "neighbour templates",
+                lo.guard ? ", coarse-step guard on" : "");
+    for (std::size_t k = 0; k < S; ++k) {
+      std::printf("step %zu (%s -> %s):\n", k, a.grains[k].c_str(), a.out[k].c_str());
+      printForceSummary(steps[k].contacts, r.joint[k], o);
+      std::string kap;
+      for (double v : r.joint[k].templateCoefficients) kap += (kap.empty() ? "" : " / ") + std::to_string(v);
+      std::printf("joint: %s; load ratio kappa %s; ln evidence gain over the independent estimate %.4g; shared "
+                  "contacts %.3f\n",
+                  r.jointAccepted[k] ? "accepted" : "not used (independent estimate written)",
+                  kap.empty() ? "-" : kap.c_str(), r.evidenceGain[k], r.sharedContacts[k]);
+    }
+  }
+}
+
 void runForces(const ForceArgs& a) {
-  const std::vector<ForceGrain> grains = readForceGrainsCsv(a.grains);
-  const std::vector<ForceContact> contacts = readContactsCsv(a.contacts, grains.size());
-  const std::vector<BoundaryLoad> loads = a.loads.empty() ? std::vector<BoundaryLoad>{} : readLoadsCsv(a.loads);
   ForceOptions o = a.o;
   o.solver = a.solver == "dense" ? ForceSolver::Dense : a.solver == "sparse" ? ForceSolver::Sparse : ForceSolver::Auto;
+  if (a.grains.size() > 1) return runForceSteps(a, o);
+  if (a.contacts.size() != 1 || a.out.size() != 1 || a.loads.size() > 1 || a.vtp.size() > 1)
+    throw Error(Error::Info{ErrorKind::Value, "fuse forces", "--contacts/--out/--loads/--vtp",
+                            "repeated with a single --grains", "one per load step (as many as --grains)", "1"});
+  const std::vector<ForceGrain> grains = readForceGrainsCsv(a.grains[0]);
+  const std::vector<ForceContact> contacts = readContactsCsv(a.contacts[0], grains.size());
+  const std::vector<BoundaryLoad> loads = a.loads.empty() ? std::vector<BoundaryLoad>{} : readLoadsCsv(a.loads[0]);
   const ForceSolution s = solveContactForces(grains, contacts, loads, o);
-  writeForcesCsv(a.out, contacts, s);
-  if (!a.vtp.empty()) writeForceNetworkVtp(a.vtp, grains, contacts, s.force, s.identifiable);
-  if (!globals().quiet) {
-    int ident = 0;
-    for (auto v : s.identifiable) ident += v;
-    double maxRes = 0;
-    for (const auto& r : s.stressResidual) maxRes = std::max(maxRes, r.cwiseAbs().maxCoeff());
-    std::printf("%zu contacts, %d equations, rank %d of %d (nullity %d), %d linearly identifiable\n", contacts.size(),
-                s.equations, s.rank, s.unknowns, s.nullity, ident);
-    std::printf("ADMM %d iterations (%s)%s; chi2 %.4g; max stress residual %.4g Pa\n", s.iterations,
-                s.converged ? "converged" : "NOT converged", s.polished ? ", polished" : "", s.chi2, maxRes);
-    std::printf("%s solver; prior sigma %.3g x typical force %.4g N%s\n", s.sparse ? "sparse" : "dense",
-                s.priorRelativeSigma, s.forceScale,
-                o.empiricalBayesPrior && !s.sparse ? " (empirical Bayes)" : "");
-  }
+  writeForcesCsv(a.out[0], contacts, s);
+  if (!a.vtp.empty()) writeForceNetworkVtp(a.vtp[0], grains, contacts, s.force, s.identifiable);
+  if (!globals().quiet) printForceSummary(contacts, s, o);
 }
 
 void runSynth(const SynthArgs& a) {
@@ -178,12 +241,37 @@ void registerFusion(CLI::App& app) {
       "Infer every contact force from grain-averaged stresses (Love-Weber), force and moment balance and boundary "
       "loads, inside Coulomb cones (ADMM weighted least squares); writes forces with uncertainty and identifiability, "
       "and the force network as VTK lines");
-  f->add_option("--grains", fa->grains, "grains CSV (x,y,z,volume,s_xx..s_yz [Pa, compression +],[sd_xx..sd_yz])")
-      ->required();
-  f->add_option("--contacts", fa->contacts, "contacts CSV (a,b,boundary,px,py,pz,nx,ny,nz; n into grain a)")->required();
-  f->add_option("--loads", fa->loads, "boundary loads CSV (boundary,fx,fy,fz,[sx,sy,sz]; force on the boundary)");
-  f->add_option("--out", fa->out, "output forces CSV, or .h5/.hdf5 (group /contact_forces)")->required();
-  f->add_option("--vtp", fa->vtp, "output force network (.vtp polydata lines)");
+  f->add_option("--grains", fa->grains,
+                "grains CSV (x,y,z,volume,s_xx..s_yz [Pa, compression +],[sd_xx..sd_yz]); repeat once per load step "
+                "(in load order, the same tracked grains in the same row order) to solve several steps jointly")
+      ->required()
+      ->take_all();
+  f->add_option("--contacts", fa->contacts,
+                "contacts CSV (a,b,boundary,px,py,pz,nx,ny,nz; n into grain a); one per --grains")
+      ->required()
+      ->take_all();
+  f->add_option("--loads", fa->loads,
+                "boundary loads CSV (boundary,fx,fy,fz,[sx,sy,sz]; force on the boundary); none or one per --grains")
+      ->take_all();
+  f->add_option("--out", fa->out, "output forces CSV, or .h5/.hdf5 (group /contact_forces); one per --grains")
+      ->required()
+      ->take_all();
+  f->add_option("--vtp", fa->vtp, "output force network (.vtp polydata lines); none or one per --grains")->take_all();
+  f->add_option("--joint", fa->joint,
+                "several steps: neighbours = the neighbouring steps' independent estimates as prior-mean templates "
+                "(default), chain = Gaussian-chain smoother (forward/backward filtered estimates as templates)")
+      ->check(CLI::IsMember({"chain", "neighbours"}));
+  f->add_option("--neighbours", fa->neighbours, "with --joint neighbours: steps on each side used as templates")
+      ->check(CLI::Range(1, 100));
+  f->add_flag("!--no-guard", fa->guard,
+              "several steps: always keep the joint estimate (default: a step keeps it only when the contacts present "
+              "in both it and each template step are >= --min-shared of the smaller contact set and it raises the marginal likelihood of the step's data by "
+              "more than --evidence-penalty per fitted load ratio)");
+  f->add_option("--min-shared", fa->minShared, "guard: shared contacts / smaller contact set demanded between a step and its template steps")
+      ->check(CLI::Range(0.0, 1.0));
+  f->add_option("--evidence-penalty", fa->evidencePenalty,
+                "log-evidence gain demanded per template coefficient by the guard (1 = AIC)")
+      ->check(CLI::NonNegativeNumber);
   f->add_option("--friction", fa->o.friction, "Coulomb friction coefficient of the cones")->check(CLI::NonNegativeNumber);
   f->add_flag("!--no-cone", fa->o.cone, "unconstrained least squares (no Coulomb cones)");
   f->add_flag("!--soft-balance", fa->o.exactBalance,

@@ -32,7 +32,7 @@ using benchfusion::loadState;
 namespace fs = std::filesystem;
 
 struct Stats {
-  std::vector<double> err, dir, ov;
+  std::vector<double> err, dir, ov, ovp;
   void add(const SyntheticForceCase& dc, const ForceSolution& s) {
     std::vector<double> rel, ang;
     for (std::size_t c = 0; c < dc.contacts.size(); ++c) {
@@ -46,6 +46,13 @@ struct Stats {
     err.push_back(median(rel));
     dir.push_back(median(ang));
     ov.push_back(strongChainOverlap(dc.trueForce, s.force, 0.1));
+    // Identifiability-aware ranking: top 10 % by the posterior probability of being in the top 10 %.
+    std::vector<double> tm(dc.contacts.size());
+    for (std::size_t c = 0; c < tm.size(); ++c) tm[c] = dc.trueForce[c].norm();
+    const auto a = topContacts(tm, 0.1), b = topContacts(strongForceProbability(s, 0.1, 400, 5), 0.1);
+    std::vector<std::size_t> both;
+    std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(both));
+    ovp.push_back(static_cast<double>(both.size()) / a.size());
   }
 };
 
@@ -77,13 +84,18 @@ int main(int argc, char** argv) {
   LoadStepOptions lo;
   if (const char* e = std::getenv("FUSION_NEIGHBOURS")) lo.neighbours = std::atoi(e);
   if (const char* e = std::getenv("FUSION_STEP")) lo.jointSteps = {std::atoi(e)};
+  if (const char* e = std::getenv("FUSION_CHAIN")) lo.chain = std::atoi(e) != 0;
+  if (const char* e = std::getenv("FUSION_CHAIN_SIGMA")) lo.chainFilteredSigma = std::atoi(e) != 0;
+  if (const char* e = std::getenv("FUSION_KAPPA_LOADS")) lo.kappaFromLoads = std::atoi(e) != 0;
+  if (const char* e = std::getenv("FUSION_GUARD")) lo.guard = std::atoi(e) != 0;
   if (const char* e = std::getenv("FUSION_SOLVER")) {
     const std::string s = e;
     lo.forces.solver = s == "dense" ? ForceSolver::Dense : s == "sparse" ? ForceSolver::Sparse : ForceSolver::Auto;
   }
   std::printf("| seed | axial strain | mean grain abs(σ) (MPa) | contacts | noise (MPa) | single: median err | dir (deg) | "
               "overlap | joint: median err | dir (deg) | overlap | min overlap single / joint | κ per neighbour | τ/F0 single / joint | "
-              "time per step, single + joint (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "time per step, single + joint (s) | overlap by P(top 10 %%) single / joint | Δ ln evidence joint − single |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (double seedD : seeds) {
     const auto seed = static_cast<std::uint64_t>(seedD);
     std::vector<SyntheticForceCase> states;
@@ -104,6 +116,7 @@ int main(int argc, char** argv) {
       const int nr = sigma > 0 ? reals : 1;
       std::vector<Stats> single(S), joint(S);
       std::vector<std::string> kap(S);
+      std::vector<double> gain(S, 0);
       std::vector<double> tauS(S, 0), tauJ(S, 0), tS(S, 0), tJ(S, 0);
       for (int k = 0; k < nr; ++k) {
         std::vector<LoadStep> steps(S);
@@ -118,6 +131,7 @@ int main(int argc, char** argv) {
           joint[s].add(states[s], sol.joint[s]);
           tauS[s] += sol.independent[s].priorRelativeSigma / nr;
           tauJ[s] += sol.joint[s].priorRelativeSigma / nr;
+          gain[s] += sol.evidenceGain[s] / nr;
           if (k == 0) {
             const std::vector<double>& kc = sol.joint[s].templateCoefficients;
             for (double kv : kc) {
@@ -138,13 +152,13 @@ int main(int argc, char** argv) {
           if (g.stress.norm() > 0) { ms += fromVoigt(g.stress).norm(); ++nst; }
         ms /= std::max(1, nst);
         std::printf("| %llu | %.0e | %.0f | %zu | %.0f | %.3f ± %.3f | %.2f ± %.2f | %.3f ± %.3f | %.3f ± %.3f | %.2f ± %.2f | "
-                    "%.3f ± %.3f | %.3f / %.3f | %s | %.2f / %.2f | %.1f |\n",
+                    "%.3f ± %.3f | %.3f / %.3f | %s | %.2f / %.2f | %.1f | %.3f / %.3f | %.1f |\n",
                     static_cast<unsigned long long>(seed), strains[s], ms / 1e6, dc.contacts.size(), sigmaMPa,
                     mean(single[s].err), sd(single[s].err), mean(single[s].dir), sd(single[s].dir), mean(single[s].ov),
                     sd(single[s].ov), mean(joint[s].err), sd(joint[s].err), mean(joint[s].dir), sd(joint[s].dir),
                     mean(joint[s].ov), sd(joint[s].ov), *std::min_element(single[s].ov.begin(), single[s].ov.end()),
                     *std::min_element(joint[s].ov.begin(), joint[s].ov.end()), kap[s].c_str(), tauS[s], tauJ[s],
-                    tS[s] + tJ[s]);
+                    tS[s] + tJ[s], mean(single[s].ovp), mean(joint[s].ovp), gain[s]);
       }
     }
   }

@@ -291,7 +291,8 @@ MatrixXd sparseNullBasis(const SpMat& S, const SpMat& E, double rankTol) {
 /// data project onto the range of D N as w_i = p_i / √λ_i, w_i ~ N(0, 1 + τ² λ_i), so
 /// log p(b | τ) = −½ Σ_{λ_i > 0} [ln(1 + τ²λ_i) + w_i² / (1 + τ²λ_i)] + const; maximised over ln τ by a
 /// golden-section search in [10⁻³, 10³]·F0. Returns τ / F0.
-double empiricalBayesPriorScale(const VectorXd& lam, const VectorXd& proj, double F0) {
+double empiricalBayesPriorScale(const VectorXd& lam, const VectorXd& proj, double F0, double* nllOut = nullptr,
+                                double fixedRel = 0) {
   const double lmax = std::max(lam.maxCoeff(), 1e-300);
   auto nll = [&](double logTau) {
     const double t2 = std::exp(2 * logTau) * F0 * F0;
@@ -303,6 +304,10 @@ double empiricalBayesPriorScale(const VectorXd& lam, const VectorXd& proj, doubl
     }
     return s;
   };
+  if (fixedRel > 0) {
+    if (nllOut) *nllOut = nll(std::log(fixedRel));
+    return fixedRel;
+  }
   double lo = std::log(1e-3), hi = std::log(1e3);
   const double g = (std::sqrt(5.0) - 1) / 2;
   double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = nll(x1), f2 = nll(x2);
@@ -310,6 +315,7 @@ double empiricalBayesPriorScale(const VectorXd& lam, const VectorXd& proj, doubl
     if (f1 < f2) { hi = x2; x2 = x1; f2 = f1; x1 = hi - g * (hi - lo); f1 = nll(x1); }
     else { lo = x1; x1 = x2; f1 = f2; x2 = lo + g * (hi - lo); f2 = nll(x2); }
   }
+  if (nllOut) *nllOut = nll(0.5 * (lo + hi));
   return std::exp(0.5 * (lo + hi));
 }
 
@@ -326,7 +332,8 @@ double empiricalBayesPriorScale(const VectorXd& lam, const VectorXd& proj, doubl
 /// the prior variance v_i per eigen-direction (all m of them).
 double empiricalBayesWithTemplates(const VectorXd& lam, const VectorXd& proj, const MatrixXd& T,
                                    const std::vector<double>& templateEps, double F0, double fixedRel, VectorXd& kappa,
-                                   VectorXd& variance) {
+                                   VectorXd& variance, double* nllOut = nullptr,
+                                   const std::vector<double>* fixedKappa = nullptr) {
   const double lmax = std::max(lam.maxCoeff(), 1e-300);
   const int K = static_cast<int>(T.cols()), M = static_cast<int>(lam.size());
   auto priorVar = [&](double t2, const VectorXd& k, int i) {
@@ -351,7 +358,10 @@ double empiricalBayesWithTemplates(const VectorXd& lam, const VectorXd& proj, co
     const double t2 = std::exp(2 * logTau) * F0 * F0;
     k = VectorXd::Zero(K);
     VectorXd om(m);
-    for (int pass = 0; pass < 6; ++pass) {  // κ and v(κ): fixed point from v = τ² (κ = 0)
+    const bool fixedK = fixedKappa && static_cast<int>(fixedKappa->size()) == K;
+    if (fixedK)
+      for (int q = 0; q < K; ++q) k[q] = (*fixedKappa)[q];
+    for (int pass = 0; pass < 6 && !fixedK; ++pass) {  // κ and v(κ): fixed point from v = τ² (κ = 0)
       for (int j = 0; j < m; ++j) om[j] = 1.0 / (1.0 + l[j] * priorVar(t2, k, idx[j]));
       MatrixXd Mk = A.transpose() * om.asDiagonal() * A;
       Mk.diagonal().array() += 1e-12 * std::max(Mk.diagonal().maxCoeff(), 1e-300);
@@ -377,7 +387,8 @@ double empiricalBayesWithTemplates(const VectorXd& lam, const VectorXd& proj, co
     }
     best = 0.5 * (lo + hi);
   }
-  profile(best, kappa);
+  const double nllBest = profile(best, kappa);
+  if (nllOut) *nllOut = nllBest;
   const double t2 = std::exp(2 * best) * F0 * F0;
   variance.resize(M);
   for (int i = 0; i < M; ++i) variance[i] = priorVar(t2, kappa, i);
@@ -618,6 +629,7 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
   std::vector<Eigen::Triplet<double>> tD, tDs, tE;
   std::vector<double> bDv;
   int rowD = 0, rowE = 0;
+  std::vector<int> stressBlocks;  // first row of each grain's 6 whitened stress rows in D
   std::vector<std::vector<std::pair<int, int>>> incident(G);  // (contact, sign)
   for (int c = 0; c < C; ++c) {
     incident[contacts[c].a].push_back({c, +1});
@@ -671,6 +683,7 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
         }
       const Vector6d wb = llt.matrixL().solve(gr.stress);
       for (int k = 0; k < 6; ++k) bDv.push_back(wb[k]);
+      stressBlocks.push_back(rowD);
       rowD += 6;
     }
     if (o.forceBalance) {
@@ -743,6 +756,11 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
       Mt.block<3, 1>(3 * c, k) = t[c];
     }
   }
+  if (!o.priorTemplateCoefficients.empty() && static_cast<int>(o.priorTemplateCoefficients.size()) != K)
+    fail("priorTemplateCoefficients", std::to_string(o.priorTemplateCoefficients.size()), "one fixed coefficient per template",
+         std::to_string(K));
+  for (double v : o.priorTemplateCoefficients)
+    if (!std::isfinite(v)) fail("priorTemplateCoefficients", std::to_string(v), "non-finite coefficient", "finite");
   VectorXd mbar = VectorXd::Zero(n);  // prior mean Σ κ_k m_k
   VectorXd kappa;
   VectorXd priorVariance, priorCoordMean;  // dense path with templates: prior diagonal in the eigenbasis V
@@ -798,13 +816,18 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
       for (int k = 0; k < K && k < static_cast<int>(o.priorTemplateSigma.size()); ++k)
         tEps[k] = o.priorTemplateSigma[k] > 0 ? 1.0 / (o.priorTemplateSigma[k] * o.priorTemplateSigma[k]) : 0.0;
       for (int i = 0; i < m; ++i) lam[i] = std::max(lam[i], 0.0);
+      double nll = 0;
       priorRel = empiricalBayesWithTemplates(lam, proj, T, tEps, F0, o.empiricalBayesPrior ? 0.0 : o.priorRelativeSigma,
-                                             kappa, priorVariance);
+                                             kappa, priorVariance, &nll,
+                                             o.priorTemplateCoefficients.empty() ? nullptr : &o.priorTemplateCoefficients);
+      sol.logEvidence = -0.5 * nll;
       mbar = Mt * kappa;
       priorCoordMean = T * kappa;
-    } else if (o.empiricalBayesPrior) {
+    } else if (o.empiricalBayesPrior || o.priorRelativeSigma > 0) {
       const VectorXd proj = V.transpose() * Atb;  // = Σ_i sqrt(λ_i) (u_iᵀ b) in the eigenbasis
-      priorRel = empiricalBayesPriorScale(lam, proj, F0);
+      double nll = 0;
+      priorRel = empiricalBayesPriorScale(lam, proj, F0, &nll, o.empiricalBayesPrior ? 0.0 : o.priorRelativeSigma);
+      sol.logEvidence = -0.5 * nll;
     }
     eps = priorRel > 0 ? 1.0 / (priorRel * priorRel * F0 * F0) : 0.0;
     const double lmax = std::max(lam.maxCoeff(), 1e-300);
@@ -958,6 +981,21 @@ ForceSolution solveContactForces(const std::vector<ForceGrain>& grains, const st
     sol.identifiable[c] = nf <= o.identifiabilityTolerance ? 1 : 0;
   }
   sol.chi2 = (Dsp * f - bD).squaredNorm();
+  if (!useSparse && !stressBlocks.empty()) {
+    // Leave-one-grain-out prediction error of the whitened stress rows (linear hat matrix of the
+    // Gaussian posterior: r_loo = (I − H_gg)⁻¹ r_g, H = D V diag(inv) Vᵀ Dᵀ), residual of the estimate f.
+    const MatrixXd DV = Dsp * V;
+    const VectorXd r = bD - Dsp * f;
+    double cv = 0;
+    for (int s0 : stressBlocks) {
+      const MatrixXd Bg = DV.middleRows(s0, 6);
+      const Matrix6d H = Bg * inv.asDiagonal() * Bg.transpose();
+      const Matrix6d IH = Matrix6d::Identity() - H;
+      const Vector6d rl = IH.fullPivLu().solve(Vector6d(r.segment<6>(s0)));
+      cv += rl.squaredNorm();
+    }
+    sol.leaveOneOutStressError = cv / static_cast<double>(stressBlocks.size());
+  }
   const std::vector<Vector6d> fit = loveWeberStress(grains, contacts, sol.force);
   sol.stressResidual.assign(G, Vector6d::Zero());
   sol.forceImbalance.assign(G, Vec3::Zero());

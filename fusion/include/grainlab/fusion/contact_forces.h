@@ -38,6 +38,7 @@
 /// Takahashi selected inverse; it uses the fixed priorRelativeSigma.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -111,6 +112,9 @@ struct ForceOptions {
   /// > 0 models the template as an estimate with error covariance ≈ κ²(DᵀD + I/σ²)⁻¹ (same instrument,
   /// nearly the same geometry), 0 or missing: an exact template (dense path).
   std::vector<double> priorTemplateSigma;
+  /// Per template: a fixed coefficient κ_k (e.g. the measured platen-load ratio of the two steps)
+  /// instead of the fitted one; empty: all fitted (dense path; the sparse path fits κ regardless).
+  std::vector<double> priorTemplateCoefficients;
 };
 
 struct ForceSolution {
@@ -139,6 +143,15 @@ struct ForceSolution {
   double forceScale = 0;                   ///< F0 (N)
   bool sparse = false;                     ///< the sparse path was used
   std::vector<double> templateCoefficients;  ///< κ_k of ForceOptions::priorTemplates (empty without)
+  /// Dense path: ln p(b | prior) of the whitened data under the fitted (or fixed) Gaussian prior on the
+  /// balanced subspace (κ and τ profiled), up to a constant that is the same for every prior of the same
+  /// step (so joint and independent solves of one step compare directly); NaN on the sparse path.
+  double logEvidence = std::numeric_limits<double>::quiet_NaN();
+  /// Dense path: leave-one-grain-out prediction error of the measured stresses, the mean over grains
+  /// of ‖(I − H_gg)⁻¹ r_g‖² (r_g the whitened stress residual of grain g, H the linear hat matrix of the
+  /// Gaussian posterior): how well the estimate predicts a grain it has not seen (cross-validation,
+  /// robust where the prior model is wrong); NaN on the sparse path or without stress rows.
+  double leaveOneOutStressError = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Solves for the contact forces (dense: Resource error above 5000 contacts). Value error for bad indices, non-unit-able normals, non-positive
