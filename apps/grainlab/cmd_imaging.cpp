@@ -327,6 +327,10 @@ void registerTrack(CLI::App& app) {
   c->add_option("--partition-sigma", a->o.partitionSigma,
                 "blur (voxels) of the label indicators that splits grey between touching grains (default 1.3)")
       ->check(CLI::Range(0.3, 5.0));
+  c->add_option("--share-min", a->o.neighbourShareMin,
+                "neighbour-compensated pass: drop the samples where the grain's share of the blurred label indicators "
+                "is below this (default 0.9; 0 = keep all, weighted by the shares)")
+      ->check(CLI::Range(0.0, 0.999));
   c->callback([a] {
     a->o.refine = !a->noRefine;
     a->o.symmetric = !a->oneWay;

@@ -9,7 +9,8 @@
 //         shareX (one-way, neighbourShareMin = X) | sym (both ways, = default) | icX / symX (inverse-
 //         compositional joint pass, samples with |template gradient| >= X contrast) | icmX / symmX (IC with
 //         the Jacobian of the noise-free model) | axes (no registration);
-//         suffixes :tol=X (Gauss-Newton step tolerance, rad; translation 10 X voxel), :norobust, :passes=N,
+//         suffixes :tol=X (Gauss-Newton step tolerance, rad; translation 10 X voxel), :norobust, :debias, :nodebias, :share=X (neighbourShareMin,
+//         0 = session-5 default), :passes=N,
 //         :iter=N (Gauss-Newton iterations).
 //   Env: GRAINLAB_TRACK_CACHE=PREFIX (keep the segmentations), GRAINLAB_TRACK_VERBOSE (per triaxial grain),
 //        GRAINLAB_TRACK_TRUTH_LABELS (track with the truth labels), GRAINLAB_TRACK_GRAINS=PREFIX (per-grain CSV),
@@ -125,6 +126,8 @@ int main(int argc, char** argv) {
   so.snr = argc > 7 ? std::atof(argv[7]) : 5.0;
   so.fragments = 2;
   if (const char* e = std::getenv("GRAINLAB_SYNTH_GAP")) so.contactGap = std::atof(e);
+  // GRAINLAB_SYNTH_NOISE_SEED=N: same packing and motions, independent noise (SynthOptions::noiseSeed)
+  if (const char* e = std::getenv("GRAINLAB_SYNTH_NOISE_SEED")) so.noiseSeed = std::strtoull(e, nullptr, 10);
   // GRAINLAB_SYNTH_RATIOS=MIN,MAX: ellipsoids with L/I and I/S each uniform in [MIN, MAX] (SynthOptions::ratioMin/Max)
   if (const char* e = std::getenv("GRAINLAB_SYNTH_RATIOS")) std::sscanf(e, "%lf,%lf", &so.ratioMin, &so.ratioMax);
   // GRAINLAB_TRACK_QMIN: "non-spherical" = both adjacent semi-axis ratios L/I, I/S of the truth ellipsoid >= QMIN
@@ -213,6 +216,53 @@ int main(int argc, char** argv) {
       fracturedNeighbours[c.a] += isFractured[c.b];
       fracturedNeighbours[c.b] += isFractured[c.a];
     }
+  // GRAINLAB_TRACK_PACKBOUND=1: Cramer-Rao bound of each grain IN THE PACKING (session 6). The
+  // phantom is rendered noise-free (same geometry), and grain a's Fisher information is summed over
+  // the voxels of its padded box, J_x = [(x - c) x grad S(x), grad S(x)], each voxel weighted by a's
+  // share of the blurred label indicators (sigma 1.3): where a touches a neighbour of the same grey
+  // value the image is flat and carries no information about a's motion, which the isolated-
+  // ellipsoid bound (the whole surface against pore) does not know. C = 2 (sum w J J^T / s^2)^-1.
+  std::map<int, Mat3> packBound;
+  if (std::getenv("GRAINLAB_TRACK_PACKBOUND") && so.snr > 0) {
+    SynthOptions clean = so;
+    clean.snr = 0;
+    const SynthResult sc = synthesizePacking(clean);
+    const Volume<float>& S = sc.scan0.grey;
+    const LabelVolume& T = sc.scan0.labels;
+    const double noise = std::abs(so.grainValue - so.backgroundValue) / so.snr;
+    Volume<float> anyInd(T.nx(), T.ny(), T.nz(), 1.0, Vec3::Zero(), 0.f);
+    for (std::size_t v = 0; v < T.size(); ++v) anyInd[v] = T[v] > 0 ? 1.f : 0.f;
+    anyInd = gaussianFilter(anyInd, 1.3);
+    for (const SynthGrain& g : sc.scan0.grains) {
+      if (g.touchesBoundary) continue;
+      const Vec3 c = (g.centre - S.origin()) / h;
+      const double rmax = g.radii.maxCoeff() / h + 6;
+      const Vec3i lo = (c.array() - rmax).floor().cast<int>().max(1).matrix();
+      const Vec3i hi = (c.array() + rmax).ceil().cast<int>().min((S.dims() - Vec3i::Constant(2)).array()).matrix();
+      const Vec3i d = hi - lo + Vec3i::Ones();
+      Volume<float> own(d.x(), d.y(), d.z(), 1.0, Vec3::Zero(), 0.f);
+      for (int k = 0; k < d.z(); ++k)
+        for (int j = 0; j < d.y(); ++j)
+          for (int i = 0; i < d.x(); ++i) own(i, j, k) = T(lo.x() + i, lo.y() + j, lo.z() + k) == g.id ? 1.f : 0.f;
+      own = gaussianFilter(own, 1.3);
+      Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Zero();
+      for (int k = 1; k + 1 < d.z(); ++k)
+        for (int j = 1; j + 1 < d.y(); ++j)
+          for (int i = 1; i + 1 < d.x(); ++i) {
+            const int x = lo.x() + i, y = lo.y() + j, z = lo.z() + k;
+            const double w = anyInd(x, y, z) > 1e-3 ? std::min(1.0, double(own(i, j, k)) / anyInd(x, y, z)) : 0.0;
+            if (w <= 0) continue;
+            const Vec3 gr(0.5 * (S(x + 1, y, z) - S(x - 1, y, z)), 0.5 * (S(x, y + 1, z) - S(x, y - 1, z)),
+                          0.5 * (S(x, y, z + 1) - S(x, y, z - 1)));
+            Eigen::Matrix<double, 6, 1> J;
+            J.head<3>() = (Vec3(x, y, z) - c).cross(gr);
+            J.tail<3>() = gr;
+            F += w * J * J.transpose();
+          }
+      F /= noise * noise;
+      packBound[g.id] = (2.0 * F.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity())).topLeftCorner<3, 3>();
+    }
+  }
   std::string modes = mode + ",";
   for (std::size_t pos = 0, next; (next = modes.find(',', pos)) != std::string::npos; pos = next + 1) {
   std::string md = modes.substr(pos, next - pos);
@@ -224,6 +274,9 @@ int main(int argc, char** argv) {
     const std::string suf = md.substr(c + 1);
     if (suf.rfind("tol=", 0) == 0) { to.convergenceRotation = std::atof(suf.c_str() + 4); to.convergenceTranslation = 10 * to.convergenceRotation; }
     else if (suf == "norobust") to.robust = false;
+    else if (suf == "nodebias") to.interpolationNoiseDebias = false;
+    else if (suf == "debias") to.interpolationNoiseDebias = true;
+    else if (suf.rfind("share=", 0) == 0) to.neighbourShareMin = std::atof(suf.c_str() + 6);
     else if (suf.rfind("passes=", 0) == 0) to.jointIterations = std::atoi(suf.c_str() + 7);
     else if (suf.rfind("iter=", 0) == 0) to.registrationIterations = std::atoi(suf.c_str() + 5);
     else { std::fprintf(stderr, "unknown suffix %s\n", suf.c_str()); return 2; }
@@ -263,6 +316,9 @@ int main(int argc, char** argv) {
     double transErr;
     int contacts, fracturedNeighbours;
     double mis0, mis1, sigmaReported;
+    Vec3 signedErr = Vec3::Zero();  // signed error components about L, I, S (deg)
+    Vec3 packSigma = Vec3::Zero();  // per-axis packing bound about L, I, S (deg; GRAINLAB_TRACK_PACKBOUND)
+    double packRms = 0;
   };
   std::vector<GrainRow> rows;
   int fracturedTruth = 0, fracturedOk = 0, unsegmented = 0, wrongMatch = 0;
@@ -307,6 +363,12 @@ int main(int argc, char** argv) {
       GrainRow row{mo.id, g.equivalentRadius / h, sa[ord[0]], sa[ord[1]], sa[ord[2]], sa[ord[0]] / sa[ord[1]], sa[ord[1]] / sa[ord[2]],
                    ax[0] / ax[1], ax[1] / ax[2], sig, std::sqrt(Cb.trace()) * d, e, err, et.back(), contactsOf[mo.id], fracturedNeighbours[mo.id],
                    mis0.count(mo.id) ? mis0.at(mo.id) : 1.0, mis1.count(mo.id) ? mis1.at(mo.id) : 1.0, x.rotationSigmaDeg};
+      for (int q = 0; q < 3; ++q) row.signedErr[q] = eb[ord[q]] * d;
+      if (packBound.count(mo.id)) {
+        const Mat3 Cp = packBound.at(mo.id), Ro = g.orientation.toRotationMatrix();
+        for (int q = 0; q < 3; ++q) row.packSigma[q] = std::sqrt(Ro.col(ord[q]).dot(Cp * Ro.col(ord[q]))) * d;
+        row.packRms = std::sqrt(Cp.trace()) * d;
+      }
       rows.push_back(row);
     }
     binned[aniso < 1.15 ? 0 : aniso < 1.25 ? 1 : aniso < 1.4 ? 2 : 3].push_back(e);
@@ -380,16 +442,40 @@ int main(int argc, char** argv) {
                 qMin, en.size(), quantile(en, 0.5), quantile(en, 0.95), en.empty() ? 0.0 : *std::max_element(en.begin(), en.end()),
                 over, expected, pAll, quantile(bn, 0.5), bn.empty() ? 0.0 : *std::max_element(bn.begin(), bn.end()),
                 tn.empty() ? 0.0 : *std::max_element(tn.begin(), tn.end()));
+    if (!packBound.empty()) {
+      std::vector<double> ratioIso, ratioPack, packOverIso, zPack;
+      for (const auto& r : rows) {
+        if (std::min(r.qLI, r.qIS) < qMin || r.packRms <= 0) continue;
+        ratioIso.push_back(r.err / r.rmsBound);
+        ratioPack.push_back(r.err / r.packRms);
+        packOverIso.push_back(r.packRms / r.rmsBound);
+        for (int q = 0; q < 3; ++q) zPack.push_back(r.errAxes[q] / r.packSigma[q]);
+        if (r.err > 0.8)
+          std::printf("  grain %d err %.3f (L/I/S %.2f %.2f %.2f) iso bound %.2f %.2f %.2f packing bound %.2f %.2f %.2f deg, contacts %d\n",
+                      r.id, r.err, r.errAxes[0], r.errAxes[1], r.errAxes[2], r.sigma[0], r.sigma[1], r.sigma[2], r.packSigma[0],
+                      r.packSigma[1], r.packSigma[2], r.contacts);
+      }
+      double z2 = 0;
+      for (double z : zPack) z2 += z * z;
+      std::printf("packing bound: RMS packing / isolated bound median %.2f max %.2f | error / isolated bound median %.2f | "
+                  "error / packing bound median %.2f max %.2f | per-axis RMS z vs packing bound %.2f (efficient: 1)\n",
+                  quantile(packOverIso, 0.5), packOverIso.empty() ? 0.0 : *std::max_element(packOverIso.begin(), packOverIso.end()),
+                  quantile(ratioIso, 0.5), quantile(ratioPack, 0.5),
+                  ratioPack.empty() ? 0.0 : *std::max_element(ratioPack.begin(), ratioPack.end()),
+                  std::sqrt(z2 / std::max<std::size_t>(1, zPack.size())));
+    }
     if (grainsCsv) {
       const std::string f = std::string(grainsCsv) + "_" + label + ".csv";
       if (std::FILE* fp = std::fopen(f.c_str(), "w")) {
         std::fprintf(fp, "id,r_eq,a,b,c,L_I,I_S,L_I_inertia,I_S_inertia,bound_L,bound_I,bound_S,bound_rms,err,err_L,err_I,err_S,"
-                         "err_over_bound,trans_err,contacts,fractured_neighbours,seg_mismatch0,seg_mismatch1,sigma_reported\n");
+                         "err_over_bound,trans_err,contacts,fractured_neighbours,seg_mismatch0,seg_mismatch1,sigma_reported,"
+                         "serr_L,serr_I,serr_S,pack_L,pack_I,pack_S\n");
         for (const auto& r : rows)
-          std::fprintf(fp, "%d,%.2f,%.2f,%.2f,%.2f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.3f,%d,%d,%.4f,%.4f,%.3f\n",
+          std::fprintf(fp, "%d,%.2f,%.2f,%.2f,%.2f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.3f,%d,%d,%.4f,%.4f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n",
                        r.id, r.req, r.a, r.b, r.c, r.qLI, r.qIS, r.qLIinertia, r.qISinertia, r.sigma[0], r.sigma[1], r.sigma[2],
                        r.rmsBound, r.err, r.errAxes[0], r.errAxes[1], r.errAxes[2], r.err / r.rmsBound, r.transErr, r.contacts, r.fracturedNeighbours,
-                       r.mis0, r.mis1, r.sigmaReported);
+                       r.mis0, r.mis1, r.sigmaReported, r.signedErr[0], r.signedErr[1], r.signedErr[2], r.packSigma[0],
+                       r.packSigma[1], r.packSigma[2]);
         std::fclose(fp);
         std::printf("per-grain table: %s\n", f.c_str());
       }

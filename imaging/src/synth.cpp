@@ -20,7 +20,14 @@ constexpr double kPi = 3.14159265358979323846;
 /// splitmix64: small, portable, deterministic generator.
 struct Rng {
   std::uint64_t s;
-  explicit Rng(std::uint64_t seed) : s(seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull) {}
+  /// The seed is hashed into the state (splitmix64 finaliser, bijective): with the old affine start
+  /// s = seed * gamma + c the streams of seeds s and s + k were one sequence shifted by k draws.
+  explicit Rng(std::uint64_t seed) : s(mix(seed + 0x632BE59BD9B4E019ull)) {}
+  static std::uint64_t mix(std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
   std::uint64_t next() {
     std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -501,7 +508,7 @@ SynthResult synthesizePacking(const SynthOptions& o) {
     ids.push_back(static_cast<int>(n) + 1);
   }
   std::vector<BodyStats> stats;
-  res.scan0 = render(bodies, ids, o.seed * 7 + 1, stats);
+  res.scan0 = render(bodies, ids, (o.noiseSeed ? hashMix(o.noiseSeed ^ 0xA0761D6478BD642Full) : o.seed) * 7 + 1, stats);
   const double h3 = h * h * h;
   for (std::size_t n = 0; n < keep.size(); ++n) {
     const Shape& s = shapes[keep[n]];
@@ -665,7 +672,7 @@ SynthResult synthesizePacking(const SynthOptions& o) {
       ++nextId;
     }
   }
-  res.scan1 = render(bodies1, ids1, o.seed * 7 + 2, stats);
+  res.scan1 = render(bodies1, ids1, (o.noiseSeed ? hashMix(o.noiseSeed ^ 0xA0761D6478BD642Full) : o.seed) * 7 + 2, stats);
   for (std::size_t b = 0; b < bodies1.size(); ++b) {
     auto [n, f] = owner[b];
     const Shape& s = *bodies1[b].shape;

@@ -61,11 +61,49 @@ double atZero(const Image& im, const Vec3& p) {
   return im.at(p);
 }
 
+/// Lag-1 correlation of white noise smoothed by the sampled Gaussian of gaussianFilter (radius ceil(3 sigma)).
+double smoothedNoiseLag1(double sigma) {
+  if (!(sigma > 0)) return 0.0;
+  const int R = std::max(1, static_cast<int>(std::ceil(3.0 * sigma)));
+  std::vector<double> w(2 * R + 1);
+  for (int t = -R; t <= R; ++t) w[t + R] = std::exp(-0.5 * t * t / (sigma * sigma));
+  double s0 = 0, s1 = 0;
+  for (int t = 0; t <= 2 * R; ++t) {
+    s0 += w[t] * w[t];
+    if (t + 1 <= 2 * R) s1 += w[t] * w[t + 1];
+  }
+  return s1 / s0;
+}
+
+/// Variance of trilinearly interpolated stationary noise at point p, relative to its grid-point
+/// variance, and its gradient: separable, per axis 1 - 2 c f (1 - f) with f the fractional
+/// coordinate and c = 1 - rho1 (rho1: lag-1 correlation of the noise; the lag-2 term of a 3-D
+/// separable Gaussian correlation factorises as well). Lowest at cell centres.
+double interpolatedNoiseVariance(const Vec3& p, double c, Vec3* grad) {
+  double g[3], dg[3];
+  for (int a = 0; a < 3; ++a) {
+    const double f = p[a] - std::floor(p[a]);
+    g[a] = 1.0 - 2.0 * c * f * (1.0 - f);
+    dg[a] = -2.0 * c * (1.0 - 2.0 * f);
+  }
+  if (grad) *grad = Vec3(dg[0] * g[1] * g[2], g[0] * dg[1] * g[2], g[0] * g[1] * dg[2]);
+  return g[0] * g[1] * g[2];
+}
+
 /// Rigid Gauss-Newton registration: finds R, tr minimising sum_s w(r_s) r_s^2 with
 /// r_s = I1(R (x_s - cen) + cen + tr) - v0_s (Tukey biweights when `robust`). Returns the RMS residual.
+/// noiseLag1 in (0, 1): I1 is noisy with that lag-1 noise correlation, and the expected noise part
+/// of r_s^2 at the interpolated point y_s, s_n^2 q_s^2 V(y_s) (V: interpolatedNoiseVariance, q_s: the
+/// noise scale of I1 at y_s from `noiseScale`, 1 without), is subtracted from the cost: trilinear
+/// interpolation averages the noise, so the plain SSD prefers placing samples at cell centres.
+/// s_n^2 (grid-point noise variance of I1) is estimated each iteration from the residuals' MAD:
+/// E r^2 = s_n^2 (1 + V). Measured variant (TrackOptions::interpolationNoiseDebias, off): session 6
+/// found no such bias worth removing at SNR 5 (docs/imaging.md).
 double registerRigid(const std::vector<Vec3>& xs, const std::vector<double>& v0, const Image& I1, const Vec3& cen, Mat3& R,
                      Vec3& tr, int iterations, bool robust, Eigen::Vector2d* sigma = nullptr, double kappa = 1.0,
-                     double tolRot = 1e-5, double tolTrans = 1e-4) {
+                     double tolRot = 1e-5, double tolTrans = 1e-4, double noiseLag1 = 0.0, const Image* noiseScale = nullptr) {
+  const bool debias = noiseLag1 > 0 && noiseLag1 < 1;
+  const double cInterp = 1.0 - noiseLag1;
   double lastRms = 0;
   if (xs.empty()) return 0;
   std::vector<double> res(xs.size()), ab(xs.size());
@@ -77,7 +115,10 @@ double registerRigid(const std::vector<Vec3>& xs, const std::vector<double>& v0,
     // Tukey biweight on the residuals: neighbours moving differently near contacts are outliers
     for (std::size_t s = 0; s < res.size(); ++s) ab[s] = std::abs(res[s]);
     std::nth_element(ab.begin(), ab.begin() + ab.size() / 2, ab.end());
-    const double cT = robust ? std::max(1e-6, 4.685 * 1.4826 * ab[ab.size() / 2]) : 1e300;
+    const double mad = 1.4826 * ab[ab.size() / 2];
+    const double cT = robust ? std::max(1e-6, 4.685 * mad) : 1e300;
+    // grid-point noise variance of I1 (template and target alike; mean V over uniform positions (1 - c/3)^3)
+    const double noiseVar = debias ? mad * mad / (1.0 + std::pow(1.0 - cInterp / 3.0, 3)) : 0.0;
     for (std::size_t s = 0; s < xs.size(); ++s) {
       Vec3 v = R * (xs[s] - cen);
       Vec3 y = v + cen + tr;
@@ -91,6 +132,14 @@ double registerRigid(const std::vector<Vec3>& xs, const std::vector<double>& v0,
       J.tail<3>() = gr;
       H += w * J * J.transpose();
       gv += w * J * r;
+      if (debias) {  // d/dp of -1/2 s_n^2 q^2 V(y): the interpolated-noise term of E r^2 / 2
+        Vec3 dV;
+        interpolatedNoiseVariance(y - I1.lo.cast<double>(), cInterp, &dV);
+        const double q = noiseScale ? noiseScale->at(y) : 1.0;
+        const double k = 0.5 * noiseVar * q * q;
+        gv.head<3>() -= w * k * v.cross(dV);
+        gv.tail<3>() -= w * k * dV;
+      }
       ss += r * r;
       wss += w * r * r;
       ws += w;
@@ -310,7 +359,8 @@ void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, 
       I1.own = Volume<float>(d.x(), d.y(), d.z(), 1.0, Vec3::Zero(), 0.f);
       Image share1;
       share1.lo = I1.lo;
-      if (mask) share1.own = I1.own;
+      const bool debias = o.interpolationNoiseDebias && !o.jointInverseCompositional;
+      if (mask || debias) share1.own = I1.own;
       std::vector<Mat3> Rt(nb.size());
       for (std::size_t q = 0; q < nb.size(); ++q) Rt[q] = R[nb[q]].transpose();
       const Mat3 RaT = R[a].transpose();
@@ -328,7 +378,7 @@ void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, 
             const double share = own + others > 1e-3 ? own / (own + others) : 1.0;
             const double v = s1(I1.lo.x() + i, I1.lo.y() + j, I1.lo.z() + k);
             I1.own(i, j, k) = static_cast<float>(mask ? v : pore + (v - pore) * share);
-            if (mask) share1.own(i, j, k) = static_cast<float>(share);
+            if (mask || debias) share1.own(i, j, k) = static_cast<float>(share);
           }
       if (mask) {  // drop the samples that the current motion puts where a neighbour's blur reaches
         std::size_t kept = 0;
@@ -381,8 +431,10 @@ void jointRefinement(const LabelVolume& L0, const std::vector<GrainRecord>& g0, 
         sg[0] = std::sqrt(std::max(0.0, er.eigenvalues().maxCoeff()));
         sg[1] = std::sqrt(std::max(0.0, et.eigenvalues().maxCoeff()));
       } else {
+        // the target's noise is the grey's scaled by the share (masking: unscaled)
         rms = registerRigid(xs, v0, I1, cen, Ra, Ta, o.registrationIterations, o.robust, &sg, kappa,
-                                 o.convergenceRotation, o.convergenceTranslation);
+                            o.convergenceRotation, o.convergenceTranslation, debias ? smoothedNoiseLag1(dataSigma) : 0.0,
+                            debias && !mask ? &share1 : nullptr);
       }
       Rn[a] = Ra;
       Tn[a] = Ta;
@@ -514,14 +566,16 @@ TrackResult trackGrains(const LabelVolume& L0, const LabelVolume& L1, const Trac
       // correlation volume of white noise smoothed by a Gaussian of sigma s: (2 sqrt(pi) s)^3
       const double kappa = grey0 && grey1 ? std::pow(2.0 * std::sqrt(kPi) * std::max(0.5, o.registrationSigma), 3) : 1.0;
       Eigen::Vector2d sg(0, 0);
+      // interpolated-noise debiasing: grey registration only (the smoothed indicators carry no noise)
+      const double lag1 = grey0 && grey1 && o.interpolationNoiseDebias ? smoothedNoiseLag1(o.registrationSigma) : 0.0;
       double lastRms = registerRigid(xs, v0, I1, cen, R, tr, o.registrationIterations, o.robust, &sg, kappa,
-                                 o.convergenceRotation, o.convergenceTranslation);
+                                     o.convergenceRotation, o.convergenceTranslation, lag1);
       if (Eigen::AngleAxisd(Raxes).angle() > 3.0 * kPi / 180.0) {
         Mat3 R2 = Mat3::Identity();
         Vec3 tr2 = tr0;
         Eigen::Vector2d sg2(0, 0);
         const double rms2 = registerRigid(xs, v0, I1, cen, R2, tr2, o.registrationIterations, o.robust, &sg2, kappa,
-                                          o.convergenceRotation, o.convergenceTranslation);
+                                          o.convergenceRotation, o.convergenceTranslation, lag1);
         if (rms2 < lastRms) { R = R2; tr = tr2; lastRms = rms2; sg = sg2; }
       }
       t.residual = lastRms;

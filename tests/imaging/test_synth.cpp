@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "grainlab/core/error.h"
 #include "grainlab/imaging/synth.h"
@@ -86,6 +87,35 @@ TEST(Synth, DeterministicWithSeed) {
   o.seed = 2;
   SynthResult c = synthesizePacking(o);
   EXPECT_NE(a.scan0.grains[0].centre, c.scan0.grains[0].centre);
+}
+
+TEST(Synth, NearbySeedsAreIndependentShapeSets) {
+  // Session 6: the seed is hashed into the generator. Before, seeds s and s + k were one stream
+  // shifted by k draws, so (shape drawn per grain, in order) the shape sets of seeds 2 and 5 were
+  // the same radii shifted by a few grains. Now no radius of one phantom recurs in the other.
+  SynthOptions o;
+  o.grainCount = 10;
+  o.shape = GrainShape::Ellipsoid;
+  o.secondScan = false;
+  o.snr = 0;
+  std::vector<double> r[4];
+  const std::uint64_t seeds[4] = {2, 3, 5, 6};
+  for (int q = 0; q < 4; ++q) {
+    o.seed = seeds[q];
+    for (const auto& g : synthesizePacking(o).scan0.grains) r[q].push_back(g.radii.x());
+  }
+  for (int p = 0; p < 4; ++p)
+    for (int q = p + 1; q < 4; ++q)
+      for (double x : r[p])
+        for (double y : r[q]) EXPECT_GT(std::abs(x - y), 1e-12) << "seeds " << seeds[p] << " and " << seeds[q] << " share a grain";
+  // noiseSeed redraws the noise only: same geometry and truth labels, different grey
+  o.seed = 7;
+  o.snr = 5;
+  SynthResult a = synthesizePacking(o);
+  o.noiseSeed = 99;
+  SynthResult b = synthesizePacking(o);
+  EXPECT_EQ(a.scan0.labels.values(), b.scan0.labels.values());
+  EXPECT_NE(a.scan0.grey.values(), b.scan0.grey.values());
 }
 
 TEST(Synth, NoiseIsIndependentAcrossVoxelsSlicesAndScans) {

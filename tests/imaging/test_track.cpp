@@ -116,43 +116,42 @@ PhantomStats trackSandLikePhantom(std::uint64_t seed) {
 }
 }  // namespace
 
-TEST(Track, SandLikeEllipsoidsTranslationRotationAndFractureTwoSeeds) {
-  // Issue-3 tracking targets on two independent phantoms of sand-like triaxial ellipsoids (L/I, I/S
-  // in [1.2, 1.5], every grain "non-spherical") at SNR 5, radii 16-20 voxels: the part of the issue's
-  // 10-20 range where an efficient tracker meets 1 degree at SNR 5 for such shapes (Cramer-Rao table
-  // in docs/imaging.md: at r = 10 and ratios 1.2 any unbiased tracker exceeds 1 degree on 56 % of the
-  // grains, at r = 16 on 1.2 %). Measured (docs/imaging.md): translation max 0.08 voxel; rotation
-  // 49 of the 50 grains below 1 degree, the other (seed 11, grain 6, r 17.4, L/I 1.21) at 1.20
-  // degrees, 4.4 sigma about its short axis: the tracker is 1.2-1.4x above the isolated-grain bound
-  // in packings, so "every grain" is not guaranteed; the test asserts every translation, >= 95 % of
-  // the rotations below 1 degree, none above 1.5 degrees. Seeds far apart: Rng streams of seeds s and
-  // s + k are the same sequence shifted by k draws (phantoms of seeds 2 and 5 share their shapes).
-  int checked = 0, below = 0;
+TEST(Track, SandLikeEllipsoidsTranslationRotationAndFractureThreeSeeds) {
+  // Issue-3 tracking targets on three independent phantoms of sand-like triaxial ellipsoids (L/I,
+  // I/S in [1.2, 1.5], every grain "non-spherical") at SNR 5, radii 16-20 voxels: the part of the
+  // issue's 10-20 range where an efficient tracker meets 1 degree at SNR 5 for such shapes (Cramer-Rao
+  // table in docs/imaging.md: at r = 10 and ratios 1.2 any unbiased tracker exceeds 1 degree on 56 %
+  // of the grains, at r = 16 on 1.2 %). Session 6 (docs/imaging.md): the joint pass drops the samples
+  // that neighbours' blur reaches (neighbourShareMin 0.9), which removed a systematic neighbour leak
+  // (up to 1.1 deg about a weakly defined axis, noise-free without Tukey weights); measured: every one
+  // of the 75 grains below 1 degree (max 0.74), translation max 0.09 voxel, mean |error| / RMS
+  // Cramer-Rao bound 1.2-1.3. Seeds are hashed into the generator (session 6), so nearby seeds are
+  // independent phantoms.
+  int checked = 0;
   std::vector<double> all;
-  for (std::uint64_t seed : {11ull, 1000003ull}) {
+  for (std::uint64_t seed : {11ull, 1000003ull, 2718281ull}) {
     const PhantomStats st = trackSandLikePhantom(seed);
     EXPECT_GE(st.checkedT, 20) << "seed " << seed;
     EXPECT_GE(st.checkedR, 20) << "seed " << seed;
     EXPECT_LT(st.maxT, 0.3);  // issue target, every grain
-    EXPECT_LT(st.maxR, 1.5);
+    // issue target "rotation error < 1 degree for non-spherical grains": every grain
+    EXPECT_EQ(st.belowOneDeg, st.checkedR) << "seed " << seed;
+    EXPECT_LT(st.maxR, 1.0) << "seed " << seed;
     // the reported noise sigma is the right size: |error| / sigma of a 3-D rotation error ~ chi(3), mean 1.6
     EXPECT_GT(st.sumZ / st.checkedR, 0.5);
     EXPECT_LT(st.sumZ / st.checkedR, 4.0);
-    // near-efficient: an ideal unbiased tracker has mean |error| / RMS bound ~ 0.92 (1.2-1.4 measured)
-    EXPECT_LT(st.sumRatio / st.checkedR, 1.8);
+    // near-efficient: an ideal unbiased tracker has mean |error| / RMS bound ~ 0.92 (1.2-1.3 measured)
+    EXPECT_LT(st.sumRatio / st.checkedR, 1.6);
     EXPECT_GT(st.sumRatio / st.checkedR, 0.2);
     EXPECT_EQ(st.fracturedOk, 1) << "seed " << seed;
     EXPECT_EQ(st.lost, 0u) << "seed " << seed;
     EXPECT_EQ(st.appeared, 0u) << "seed " << seed;
     checked += st.checkedR;
-    below += st.belowOneDeg;
     all.insert(all.end(), st.rotationErrors.begin(), st.rotationErrors.end());
   }
-  // issue target "rotation error < 1 degree for non-spherical grains", over both phantoms
   ASSERT_GT(checked, 0);
-  EXPECT_GE(double(below) / checked, 0.95) << below << " of " << checked << " non-spherical grains below 1 degree";
   std::sort(all.begin(), all.end());
-  EXPECT_LT(all[all.size() / 2], 0.5);  // median (0.3 measured)
+  EXPECT_LT(all[all.size() / 2], 0.4);  // median (0.27 measured)
 }
 
 TEST(Track, LostGrainAndEmptyScans) {

@@ -68,6 +68,9 @@ struct SynthOptions {
   int fragments = 2;               ///< fragments per broken grain (>= 2)
   double fragmentSeparation = 2.0; ///< voxels: how far each fragment moves away from the break
   std::uint64_t seed = 1;
+  /// Seed of the image noise only (0 = derived from `seed`): the same packing and motions with an
+  /// independent noise realisation (Monte Carlo of a tracker on one geometry).
+  std::uint64_t noiseSeed = 0;
 };
 
 /// Truth for one grain in one scan (SI units, physical frame).

@@ -17,7 +17,9 @@
 ///    grains, which move differently. The smoothed grey above the pore level is split between labels
 ///    in proportion to their blurred indicators (sigma `partitionSigma`); grain a's template is its
 ///    own share of scan 0, its target its share of scan 1 with the neighbours' indicators moved by
-///    their first-pass motions (all grains together, Jacobi). With `symmetric` (default) the pass is
+///    their first-pass motions (all grains together, Jacobi). By default (`neighbourShareMin` 0.9)
+///    the samples where a's share is below 0.9 in scan 0 or at their moved position in scan 1 are
+///    dropped instead and the unsplit grey registered (the split leaves a systematic leak). With `symmetric` (default) the pass is
 ///    also run from scan 1 back to scan 0 (scan-1 labels split the grey) and the forward motion and
 ///    the inverted backward one are averaged. Each track gets a noise sigma of its rotation and
 ///    translation from the Gauss-Newton covariance. (The precision any unbiased tracker can reach is
@@ -48,8 +50,11 @@ struct TrackOptions {
   double partitionSigma = 1.3;    ///< voxels: blur of the label indicators that splits grey between touching grains
   /// Joint pass: samples where the grain's share of the blurred label indicators is below this, in
   /// scan 0 or moved to scan 1 (neighbours at their own motions), are dropped; 0 = keep every sample
-  /// and weight both grey images by the shares instead.
-  double neighbourShareMin = 0.0;
+  /// and weight both grey images by the shares instead. Default 0.9 (session 6): the share-weighted
+  /// split leaves a systematic neighbour leak (noise-free, non-robust: up to 1.1 deg about a weakly
+  /// defined axis) that Tukey weights hide only at high SNR; dropping the samples that neighbours'
+  /// blur reaches removes it (noise-free 0.08 deg) at little cost in noise (docs/imaging.md).
+  double neighbourShareMin = 0.9;
   /// Joint pass solved by inverse-compositional Gauss-Newton (Jacobian from the template's gradient,
   /// one interpolation per sample and iteration instead of seven). Measured variant, off: same
   /// median, larger p95 (docs/imaging.md).
@@ -59,6 +64,11 @@ struct TrackOptions {
   bool jointModelJacobian = false;
   double jointGradientMin = 0.0;  ///< IC joint pass: samples need |template gradient| >= this x contrast per voxel
   double jointDataSigma = 0.0;    ///< voxels: smoothing of the grey for the joint pass (0 = registrationSigma)
+  /// Grey registration: subtract the expected noise part of each squared residual, which trilinear
+  /// interpolation of the (smoothed, white-noise) target makes depend on the sub-voxel position of
+  /// the sample (lowest at cell centres), from the cost. Measured variant, off (session 6): no change
+  /// of the systematic errors it was meant to remove, larger errors on average (docs/imaging.md).
+  bool interpolationNoiseDebias = false;
   /// Joint pass run both ways (scan 0 -> 1 split by the scan-0 labels, scan 1 -> 0 split by the
   /// scan-1 labels) and the two motions averaged: independent segmentation errors of the two scans
   bool symmetric = true;
