@@ -9,7 +9,7 @@ namespace grainlab::cli {
 struct DemoOptions {
   std::string outDir;
   int grains = 30;
-  std::uint64_t seed = 7;
+  std::uint64_t seed = 1;  // a packing dense enough to crush agglomerates by 10 % strain (seeds are hashed since session 6)
   double finalStrain = 0.10;
   int threads = 1;
 };

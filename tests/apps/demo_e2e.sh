@@ -4,7 +4,7 @@
 set -euo pipefail
 exe="$1"; out="$2"
 rm -rf "$out"
-"$exe" --quiet demo --out "$out" --grains 14 --strain 0.04 --threads 1
+"$exe" --quiet demo --out "$out" --grains 14 --strain 0.04 --seed 2 --threads 1  # seed 2: a 14-grain packing that breaks bonds by 4 % (broken_bonds.pvd is checked in ParaView)
 fail=0
 for f in grey.h5 grey.vti labels.h5 labels.vti grain_surfaces.vtp grains.csv contacts.csv agglomerates.vtu \
          stress_strain.csv summary.json report.html dem/load.csv dem/particles.pvd dem/contacts.pvd dem/walls.pvd \
