@@ -11,17 +11,7 @@ SEAT=${2:-1e6}; STRAIN=${3:-0.06}; T=${4:-1}; SAF=${5:-0.8}
 G="$B/apps/grainlab"
 D=$(cd "$(dirname "$0")" && pwd)
 W=${TMPDIR:-/tmp}/grainlab-oedo-seating-$SEAT; rm -rf "$W"; mkdir -p "$W"
-python3 "$D/make_smt1_like.py" "$W/loose" 239 1 >/dev/null
-"$G" -q simulate --from-experiment "$W/loose" --model "$D/compact.toml" --out "$W/compacted" --no-vtk --no-hdf5
-python3 "$D/make_smt1_bundle.py" "$W/compacted/scan_001.csv" "$W/smt1"
-python3 - "$W/smt1" "$STRAIN" <<'PY'
-import sys, json
-d, e = sys.argv[1], float(sys.argv[2])
-n = int(round(e / 0.0005))
-open(f"{d}/load.csv", "w").write("axial_strain\n" + "".join(f"{0.0005 * k:.6f}\n" for k in range(1, n + 1)))
-j = json.load(open(f"{d}/experiment.json")); j["scans"] = [s for s in j["scans"] if s["axial_strain"] <= e]
-json.dump(j, open(f"{d}/experiment.json", "w"), indent=1)
-PY
+"$D/smt1_specimen.sh" "$G" "$W" "$STRAIN"
 python3 - "$D/table7_3_random.toml" "$W/model.toml" "$SAF" "$SEAT" <<'PY'
 import sys
 src, dst, saf, seat = sys.argv[1:5]

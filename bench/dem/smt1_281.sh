@@ -20,18 +20,7 @@ T=${2:-2}; S=${3:-100}; SAF=${4:-0.8}; STRAIN=${5:-0.10}; MAXSTEPS=${6:-}; SEAT=
 G="$B/apps/grainlab"
 D=$(cd "$(dirname "$0")/.." && pwd)/dem-seed
 W=${TMPDIR:-/tmp}/grainlab-smt1-281; rm -rf "$W"; mkdir -p "$W"
-python3 "$D/make_smt1_like.py" "$W/loose" 239 1 >/dev/null
-"$G" -q simulate --from-experiment "$W/loose" --model "$D/compact.toml" --out "$W/compacted" --no-vtk --no-hdf5
-python3 "$D/make_smt1_bundle.py" "$W/compacted/scan_001.csv" "$W/smt1"
-# curve to STRAIN (the bundle's load.csv goes to 8 %)
-python3 - "$W/smt1" "$STRAIN" <<'PY'
-import sys, json
-d, e = sys.argv[1], float(sys.argv[2])
-n = int(round(e / 0.0005))
-open(f"{d}/load.csv", "w").write("axial_strain\n" + "".join(f"{0.0005 * k:.6f}\n" for k in range(1, n + 1)))
-j = json.load(open(f"{d}/experiment.json")); j["scans"] = [s for s in j["scans"] if s["axial_strain"] <= e]
-json.dump(j, open(f"{d}/experiment.json", "w"), indent=1)
-PY
+"$D/smt1_specimen.sh" "$G" "$W" "$STRAIN"
 sed -e 's/^template = .*/template = "random"/' -e 's/^sub_radius = .*/sub_radius = 0.045e-3/' \
     -e "s/^density_scaling = .*/density_scaling = $S/" "$D/table7_3.toml" > "$W/model.toml"
 python3 - "$W/model.toml" "$SAF" "$SEAT" <<'PY'
