@@ -991,24 +991,26 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
   dmean /= static_cast<double>(spec.grainCount());
   const double rhoScaled = e.density * m.get("time.density_scaling");
 
-  auto stepOnce = [&]() {
-    if (o.maxSteps >= 0 && sim.stepCount() >= o.maxSteps) return false;
+  // One step of any stage, with the periodic checkpoint first. At the --steps limit the step is not taken:
+  // the state is checkpointed (to continue later with a larger --steps), `stopped` is set and false returned.
+  bool stopped = false;
+  auto advance = [&](auto&& block) {
+    ckpt.poll(sim, block);
+    if (o.maxSteps >= 0 && sim.stepCount() >= o.maxSteps) {
+      stopped = true;
+      if (ckpt.enabled()) ckpt.write(sim, block());
+      return false;
+    }
     sim.step();
     return true;
   };
-  bool stopped = false;
 
   // --- triaxial: isotropic consolidation to the confining stress
   if (e.test == TestKind::Triaxial && phase == 0) {
     const Index maxConsolidation = 2'000'000;
     Index n = consolidationStep;
     for (; n < maxConsolidation; ++n) {
-      ckpt.poll(sim, [&] { return baseBlock(0, n); });
-      if (!stepOnce()) {
-        stopped = true;
-        if (ckpt.enabled()) ckpt.write(sim, baseBlock(0, n));  // continue later with a larger --steps
-        break;
-      }
+      if (!advance([&] { return baseBlock(0, n); })) break;
       if (n % 200 == 199) {
         const auto& wf = sim.wallForces();
         bool ok = true;
@@ -1107,12 +1109,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     Index n = consolidationStep;
     bool seated = false;
     for (; n < maxSeating; ++n) {
-      ckpt.poll(sim, [&] { return baseBlock(0, n); });
-      if (!stepOnce()) {
-        stopped = true;
-        if (ckpt.enabled()) ckpt.write(sim, baseBlock(0, n));  // continue later with a larger --steps
-        break;
-      }
+      if (!advance([&] { return baseBlock(0, n); })) break;
       seatingWindow[0] += sim.wallForces()[rig.top].normalForce;
       seatingWindow[1] += sim.wallForces()[rig.bottom].normalForce;
       seatingWindow[2] += 1;
@@ -1327,12 +1324,7 @@ SimulationResult runExperiment(const Experiment& e, const Model& m, Specimen spe
     const bool samplesDone = smp.next >= smp.targets.size();
     const bool scansDone = nextScan >= scanTargets.size();
     if (samplesDone && scansDone) break;
-    ckpt.poll(sim, loadingBlock);
-    if (!stepOnce()) {
-      stopped = true;
-      if (ckpt.enabled()) ckpt.write(sim, loadingBlock());  // continue later with a larger --steps
-      break;
-    }
+    if (!advance(loadingBlock)) break;
     eps = strainNow();
     const auto& wf = sim.wallForces();
     const double top = wf[rig.top].normalForce, bot = wf[rig.bottom].normalForce;
